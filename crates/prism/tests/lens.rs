@@ -392,3 +392,61 @@ fn lens_file_errors_name_the_lens_file() {
     .expect("an error");
     assert!(e.contains("none.dat"), "{e}");
 }
+
+/// Paraxial (y, n u) ray-transfer matrices of a lens file's interfaces, object side
+/// first: refraction by power (n' - n) / R, then transfer by t / n'. Returns the system
+/// matrix's effective focal length -1/C and back focal distance -A/C (mm).
+fn paraxial_efl_bfd(elements: &[(f64, f64, f64)]) -> (f64, f64) {
+    let mul = |a: [[f64; 2]; 2], b: [[f64; 2]; 2]| {
+        let mut m = [[0.0; 2]; 2];
+        for i in 0..2 {
+            for j in 0..2 {
+                m[i][j] = a[i][0] * b[0][j] + a[i][1] * b[1][j];
+            }
+        }
+        m
+    };
+    let mut sys = [[1.0, 0.0], [0.0, 1.0]];
+    let mut n = 1.0;
+    for (k, &(r, t, eta)) in elements.iter().enumerate() {
+        // A stop (radius 0, eta 0) is a plane in air.
+        let n2 = if eta == 0.0 { 1.0 } else { eta };
+        let power = if r == 0.0 { 0.0 } else { (n2 - n) / r };
+        sys = mul([[1.0, 0.0], [-power, 1.0]], sys);
+        if k + 1 < elements.len() {
+            sys = mul([[1.0, t / n2], [0.0, 1.0]], sys);
+        }
+        n = n2;
+    }
+    let (a, c) = (sys[0][0], sys[1][0]);
+    (-1.0 / c, -a / c)
+}
+
+/// pbrt-v4's own double-Gauss lens file (tabs, a stop with eta 0, a last element of
+/// thickness 0) parses, and prism's ray-traced thick lens has the focal length and back
+/// focal distance of the paraxial matrix calculation within 1e-4 (the traced rays sit at
+/// h = 1/1000 of the film diagonal, about 0.04 mm, so spherical aberration moves the
+/// focus by the order of h^2/f, about 1e-6 relative; measured: 1e-7).
+#[test]
+fn pbrt_double_gauss_matches_paraxial_optics() {
+    let text = std::fs::read_to_string(lens_dir().join("dgauss.50mm.dat")).unwrap();
+    let rows: Vec<(f64, f64, f64)> = text
+        .lines()
+        .filter(|l| !l.trim_start().starts_with('#') && !l.trim().is_empty())
+        .map(|l| {
+            let v: Vec<f64> = l.split_whitespace().map(|s| s.parse().unwrap()).collect();
+            (v[0], v[1], v[2])
+        })
+        .collect();
+    assert_eq!(rows.len(), 11);
+    let (efl, bfd) = paraxial_efl_bfd(&rows);
+    let l = shipped("dgauss.50mm.dat", 1e3);
+    assert_eq!(l.elements().len(), 11);
+    let tl = l.thick_lens(550.0).unwrap();
+    let efl_prism = tl.focal_length() * 1e3;
+    let bfd_prism = (l.rear_z() - tl.film.focal) * 1e3;
+    eprintln!("double Gauss: efl {efl_prism} mm (paraxial {efl}), bfd {bfd_prism} mm ({bfd})");
+    assert!((efl_prism - efl).abs() < 1e-4 * efl, "{efl_prism} vs {efl}");
+    assert!((bfd_prism - bfd).abs() < 1e-4 * bfd, "{bfd_prism} vs {bfd}");
+    assert!((efl - 50.0).abs() < 2.0, "a 50 mm lens: {efl}");
+}
