@@ -14,6 +14,7 @@ pub mod imageio;
 pub mod integrator;
 pub mod light;
 pub mod material;
+pub mod medium;
 pub mod render;
 pub mod sampling;
 pub mod scene;

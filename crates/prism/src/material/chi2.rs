@@ -27,7 +27,7 @@ use std::f64::consts::PI;
 /// correction divides the suite-wide significance among them. Update it when
 /// adding chi-square tests (13 of them are the shapes' sampling tests, 4 the image
 /// infinite light's).
-pub const NUM_CHI2_TESTS: usize = 55;
+pub const NUM_CHI2_TESTS: usize = 59;
 
 /// Suite-wide significance level.
 pub const SIGNIFICANCE: f64 = 0.01;

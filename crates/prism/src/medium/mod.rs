@@ -1,0 +1,363 @@
+//! Participating media (pbrt-v4 4th ed. chapter 11, and section 14.2 for sampling):
+//! what a ray meets between surfaces. A medium answers two questions, the shape of
+//! pbrt-v4's `SampleT_maj` design (after Miller et al. 2019, "A null-scattering path
+//! integral formulation of light transport"):
+//!
+//! - along a ray segment, a sequence of **majorant segments** `(t_min, t_max,
+//!   sigma_maj)`, each bounding the extinction over its stretch (a homogeneous medium
+//!   has one, a grid medium one per majorant-grid cell its DDA visits);
+//! - at a point, its **properties**: sigma_a, sigma_s, the emitted radiance `Le` and
+//!   the phase function.
+//!
+//! [`sample_t_maj`] turns the segments into tentative collisions for delta and ratio
+//! tracking. Grid media (module `volume`) plug in by implementing [`MediumModel`] and
+//! adding a variant to [`Medium`] (and its majorant iterator to [`Majorants`]).
+
+pub mod homogeneous;
+pub mod phase;
+
+pub use homogeneous::HomogeneousMedium;
+pub use phase::{PhaseFunction, PhaseSample};
+
+use crate::sampling::rng::SplitMix64;
+use crate::spectrum::{SampledSpectrum, SampledWavelengths};
+use glam::Vec3;
+
+/// Index of a medium in `Scene::media` plus one; 0 is vacuum. Two bytes, so shapes can
+/// carry their interface at no cost to the hot path.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub struct MediumId(pub u16);
+
+impl MediumId {
+    pub const VACUUM: MediumId = MediumId(0);
+
+    #[inline]
+    pub fn is_vacuum(self) -> bool {
+        self.0 == 0
+    }
+
+    /// The index into `Scene::media`, or `None` for vacuum.
+    #[inline]
+    pub fn index(self) -> Option<usize> {
+        (self.0 as usize).checked_sub(1)
+    }
+}
+
+/// The media on both sides of a surface (pbrt-v4's `MediumInterface`): `inside` is the
+/// side opposite the geometric normal. A surface with the same medium on both sides is
+/// no boundary and leaves a ray's medium unchanged.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub struct MediumInterface {
+    pub inside: MediumId,
+    pub outside: MediumId,
+}
+
+impl MediumInterface {
+    /// True if crossing the surface changes the medium.
+    #[inline]
+    pub fn is_transition(self) -> bool {
+        self.inside != self.outside
+    }
+
+    /// The medium a ray leaving the surface in direction `w` enters, given the geometric
+    /// normal `n` and the medium `current` the arriving ray was in (kept if the surface is
+    /// no boundary).
+    #[inline]
+    pub fn medium_towards(self, n: Vec3, w: Vec3, current: MediumId) -> MediumId {
+        if !self.is_transition() {
+            current
+        } else if w.dot(n) > 0.0 {
+            self.outside
+        } else {
+            self.inside
+        }
+    }
+}
+
+/// A medium's coefficients at a point (per unit distance), for the sampled wavelengths.
+#[derive(Clone, Copy, Debug)]
+pub struct MediumProperties {
+    pub sigma_a: SampledSpectrum,
+    pub sigma_s: SampledSpectrum,
+    /// Emitted radiance; the source term is sigma_a * Le.
+    pub le: SampledSpectrum,
+    pub phase: PhaseFunction,
+}
+
+/// A stretch `[t_min, t_max)` of a ray (distances along a unit direction) over which
+/// `sigma_maj` bounds the medium's extinction at every wavelength.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MajorantSegment {
+    pub t_min: f32,
+    pub t_max: f32,
+    pub sigma_maj: SampledSpectrum,
+}
+
+/// What a medium implementation provides (pbrt-v4's `Medium` interface).
+pub trait MediumModel {
+    type Majorants: Iterator<Item = MajorantSegment>;
+
+    /// The majorant segments along the ray `o + t d` (unit `d`) for t in [0, t_max),
+    /// in order; stretches without medium are left out.
+    fn majorants(
+        &self,
+        o: Vec3,
+        d: Vec3,
+        t_max: f32,
+        lambda: &SampledWavelengths,
+    ) -> Self::Majorants;
+
+    /// Coefficients, emission and phase function at `p`.
+    fn properties(&self, p: Vec3, lambda: &SampledWavelengths) -> MediumProperties;
+
+    /// True if the medium emits anywhere (the integrator skips `Le` otherwise).
+    fn is_emissive(&self) -> bool;
+}
+
+/// The media prism renders: a closed set dispatched statically.
+#[derive(Clone, Debug)]
+pub enum Medium {
+    Homogeneous(HomogeneousMedium),
+}
+
+/// The majorant iterator of any [`Medium`].
+pub enum Majorants {
+    Homogeneous(<HomogeneousMedium as MediumModel>::Majorants),
+}
+
+impl Iterator for Majorants {
+    type Item = MajorantSegment;
+    #[inline]
+    fn next(&mut self) -> Option<MajorantSegment> {
+        match self {
+            Majorants::Homogeneous(it) => it.next(),
+        }
+    }
+}
+
+impl MediumModel for Medium {
+    type Majorants = Majorants;
+
+    #[inline]
+    fn majorants(&self, o: Vec3, d: Vec3, t_max: f32, lambda: &SampledWavelengths) -> Majorants {
+        match self {
+            Medium::Homogeneous(m) => Majorants::Homogeneous(m.majorants(o, d, t_max, lambda)),
+        }
+    }
+
+    #[inline]
+    fn properties(&self, p: Vec3, lambda: &SampledWavelengths) -> MediumProperties {
+        match self {
+            Medium::Homogeneous(m) => m.properties(p, lambda),
+        }
+    }
+
+    fn is_emissive(&self) -> bool {
+        match self {
+            Medium::Homogeneous(m) => m.is_emissive(),
+        }
+    }
+}
+
+/// A tentative collision found by [`sample_t_maj`].
+#[derive(Clone, Copy, Debug)]
+pub struct MajorantCollision {
+    pub p: Vec3,
+    /// Distance along the (normalised) ray.
+    pub t: f32,
+    pub props: MediumProperties,
+    pub sigma_maj: SampledSpectrum,
+    /// Majorant transmittance from the previous collision (or the ray's start) to here.
+    pub t_maj: SampledSpectrum,
+}
+
+/// pbrt-v4's `SampleT_maj` (4th ed. section 14.2.1): samples tentative collisions along
+/// `o + t d` for t in [0, t_max) (`d` need not be unit; t_max is in units of `d`) with
+/// density sigma_maj[0] exp(-sigma_maj[0] t) per majorant segment, the first from `u`
+/// and the next from `rng`. At each, `callback` gets the collision and the generator and
+/// returns whether to go on. Returns the majorant transmittance from the last collision
+/// to the end (ONE if the callback stopped the walk).
+#[inline]
+pub fn sample_t_maj<M: MediumModel>(
+    medium: &M,
+    o: Vec3,
+    d: Vec3,
+    t_max: f32,
+    mut u: f32,
+    rng: &mut SplitMix64,
+    lambda: &SampledWavelengths,
+    mut callback: impl FnMut(&MajorantCollision, &mut SplitMix64) -> bool,
+) -> SampledSpectrum {
+    let len = d.length();
+    let t_max = t_max * len;
+    let d = d / len;
+    let mut t_maj = SampledSpectrum::ONE;
+    for seg in medium.majorants(o, d, t_max, lambda) {
+        let sigma0 = seg.sigma_maj[0];
+        if sigma0 <= 0.0 {
+            // No collisions here (pbrt-v4: the hero wavelength sees none); the other
+            // wavelengths' majorant transmittance still accrues.
+            t_maj *= (seg.sigma_maj * -(seg.t_max.min(t_max) - seg.t_min)).exp();
+            continue;
+        }
+        let mut t_min = seg.t_min;
+        loop {
+            // Exponential free flight; 1 - u keeps the log finite for u in [0, 1).
+            let t = t_min - (1.0 - u).ln() / sigma0;
+            u = rng.uniform();
+            let seg_end = seg.t_max.min(t_max);
+            if t >= seg_end {
+                t_maj *= (seg.sigma_maj * -(seg_end - t_min)).exp();
+                break;
+            }
+            t_maj *= (seg.sigma_maj * -(t - t_min)).exp();
+            let p = o + d * t;
+            let c = MajorantCollision {
+                p,
+                t,
+                props: medium.properties(p, lambda),
+                sigma_maj: seg.sigma_maj,
+                t_maj,
+            };
+            if !callback(&c, rng) {
+                return SampledSpectrum::ONE;
+            }
+            t_maj = SampledSpectrum::ONE;
+            t_min = t;
+        }
+    }
+    t_maj
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::spectrum::Spectrum;
+
+    fn medium(sigma_t: f32) -> Medium {
+        Medium::Homogeneous(HomogeneousMedium::new(
+            Spectrum::Constant(sigma_t * 0.5),
+            Spectrum::Constant(sigma_t * 0.5),
+            1.0,
+            Spectrum::Constant(0.0),
+            0.0,
+            PhaseFunction::Isotropic,
+        ))
+    }
+
+    #[test]
+    fn interface_picks_the_side_and_keeps_the_medium_of_non_boundaries() {
+        let (a, b, c) = (MediumId(1), MediumId(2), MediumId(3));
+        let mi = MediumInterface {
+            inside: a,
+            outside: b,
+        };
+        assert_eq!(mi.medium_towards(Vec3::Z, Vec3::Z, c), b);
+        assert_eq!(mi.medium_towards(Vec3::Z, -Vec3::Z, c), a);
+        let same = MediumInterface {
+            inside: a,
+            outside: a,
+        };
+        assert_eq!(same.medium_towards(Vec3::Z, Vec3::Z, c), c);
+        assert_eq!(MediumId::VACUUM.index(), None);
+        assert_eq!(MediumId(1).index(), Some(0));
+    }
+
+    #[test]
+    fn free_flight_probability_is_the_transmittance() {
+        // The walk passes t_max without a collision with probability exp(-sigma t_max).
+        // Over n = 200000 walks the fraction's standard error is
+        // sqrt(T (1 - T) / n) < 1.2e-3; allow 4 of them.
+        let m = medium(0.7);
+        let lambda = SampledWavelengths::sample_visible(0.5);
+        let mut rng = SplitMix64::new(42);
+        let n = 200_000;
+        let t_max = 2.0f32;
+        let mut escaped = 0;
+        for _ in 0..n {
+            let u = rng.uniform();
+            let mut hit = false;
+            // A ray direction of length 2 halves the parameter range in distance terms.
+            let tm = sample_t_maj(
+                &m,
+                Vec3::ZERO,
+                Vec3::X * 2.0,
+                t_max / 2.0,
+                u,
+                &mut rng,
+                &lambda,
+                |_, _| {
+                    hit = true;
+                    false
+                },
+            );
+            if !hit {
+                escaped += 1;
+                assert!((tm[0] - (-0.7f32 * t_max).exp()).abs() < 1e-5);
+            }
+        }
+        let f = escaped as f64 / n as f64;
+        let expect = (-0.7f64 * t_max as f64).exp();
+        assert!((f - expect).abs() < 4.0 * 1.2e-3, "{f} vs {expect}");
+    }
+
+    #[test]
+    fn ratio_tracking_estimates_the_transmittance() {
+        // Ratio tracking with a majorant twice the extinction (half of the collisions are
+        // null): mean of the product of (1 - sigma_t / sigma_maj) factors.
+        // Standard error measured from the samples; allow 4.
+        struct Doubled(Medium);
+        impl MediumModel for Doubled {
+            type Majorants = Majorants;
+            fn majorants(&self, o: Vec3, d: Vec3, t: f32, l: &SampledWavelengths) -> Majorants {
+                let mut it = self.0.majorants(o, d, t, l);
+                let s = it.next().unwrap();
+                Majorants::Homogeneous(
+                    Some(MajorantSegment {
+                        sigma_maj: s.sigma_maj * 2.0,
+                        ..s
+                    })
+                    .into_iter(),
+                )
+            }
+            fn properties(&self, p: Vec3, l: &SampledWavelengths) -> MediumProperties {
+                self.0.properties(p, l)
+            }
+            fn is_emissive(&self) -> bool {
+                false
+            }
+        }
+        let m = Doubled(medium(0.9));
+        let lambda = SampledWavelengths::sample_visible(0.5);
+        let mut rng = SplitMix64::new(7);
+        let n = 100_000;
+        let (mut s, mut s2) = (0.0f64, 0.0f64);
+        for _ in 0..n {
+            let u = rng.uniform();
+            let mut tr = 1.0f32;
+            sample_t_maj(
+                &m,
+                Vec3::ZERO,
+                Vec3::Y,
+                1.5,
+                u,
+                &mut rng,
+                &lambda,
+                |c, _| {
+                    let st = c.props.sigma_a[0] + c.props.sigma_s[0];
+                    tr *= 1.0 - st / c.sigma_maj[0];
+                    true
+                },
+            );
+            s += tr as f64;
+            s2 += (tr * tr) as f64;
+        }
+        let mean = s / n as f64;
+        let se = ((s2 / n as f64 - mean * mean) / n as f64).sqrt();
+        let expect = (-0.9f64 * 1.5).exp();
+        assert!(
+            (mean - expect).abs() < 4.0 * se,
+            "{mean} vs {expect} (se {se})"
+        );
+    }
+}
