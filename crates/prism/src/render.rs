@@ -5,9 +5,9 @@
 
 use crate::camera::CameraSample;
 use crate::film::{Film, FilterSampler, Pixel, SpectralBuckets};
-use crate::integrator::{path, RayCounter};
+use crate::integrator::{path, volpath, RayCounter};
 use crate::sampling::Sampler;
-use crate::scene::Scene;
+use crate::scene::{IntegratorKind, Scene};
 use crate::spectrum::{SampledSpectrum, SampledWavelengths};
 use glam::Vec2;
 use rayon::prelude::*;
@@ -139,8 +139,24 @@ pub fn render(
                             // A ray the lens blocks is a sample of zero.
                             let l = match scene.camera.sample_ray(&cs, &mut lambda) {
                                 Some(c) => {
-                                    path::li(scene, c.ray, &mut lambda, &mut sampler, &mut counter)
-                                        * (c.weight * scene.settings.exposure)
+                                    // Direct calls, so path::li stays inlinable.
+                                    let l = match scene.settings.integrator {
+                                        IntegratorKind::Path => path::li(
+                                            scene,
+                                            c.ray,
+                                            &mut lambda,
+                                            &mut sampler,
+                                            &mut counter,
+                                        ),
+                                        IntegratorKind::VolPath => volpath::li(
+                                            scene,
+                                            c.ray,
+                                            &mut lambda,
+                                            &mut sampler,
+                                            &mut counter,
+                                        ),
+                                    };
+                                    l * (c.weight * scene.settings.exposure)
                                 }
                                 None => SampledSpectrum::splat(0.0),
                             };

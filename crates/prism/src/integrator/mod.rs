@@ -1,6 +1,7 @@
 //! Light transport algorithms.
 
 pub mod path;
+pub mod volpath;
 
 /// Rays traced, for the end-of-render statistics.
 #[derive(Clone, Copy, Debug, Default)]

@@ -293,6 +293,7 @@ impl Instances {
             material: info.material,
             // Only the single-use prototypes of moving shapes carry area lights.
             area_light: light,
+            media: info.media,
         }
     }
 }

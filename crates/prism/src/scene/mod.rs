@@ -15,6 +15,7 @@ use crate::film::{Filter, SpectralFilmSettings};
 use crate::geometry::Ray;
 use crate::light::{Light, PowerLightSampler};
 use crate::material::Material;
+use crate::medium::{Medium, MediumId, MediumInterface};
 use crate::sampling::SamplerKind;
 use crate::shape::{ShapeRef, Shapes, SurfaceHit};
 use glam::Vec3;
@@ -27,6 +28,18 @@ pub struct ShapeInfo {
     pub material: u32,
     /// Index of the entity's first area light (one light per triangle for meshes).
     pub area_light: Option<u32>,
+    /// The media inside and outside (4 bytes per entity, not per triangle).
+    pub media: MediumInterface,
+}
+
+/// The light transport algorithm a scene is rendered with.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum IntegratorKind {
+    /// Surfaces only (`integrator::path`).
+    #[default]
+    Path,
+    /// Surfaces and participating media (`integrator::volpath`).
+    VolPath,
 }
 
 /// Output and sampling settings (pbrt's Film, Sampler and Integrator directives).
@@ -41,6 +54,7 @@ pub struct RenderSettings {
     pub sampler: SamplerKind,
     pub spp: u32,
     pub seed: u64,
+    pub integrator: IntegratorKind,
     pub max_depth: u32,
     pub regularize: bool,
     /// pbrt's Film "maxcomponentvalue": clamp of each sample's RGB.
@@ -68,6 +82,10 @@ pub struct Scene {
     pub instances: Instances,
     pub camera: Camera,
     pub settings: RenderSettings,
+    /// Participating media; `MediumId(i)` is `media[i - 1]`.
+    pub media: Vec<Medium>,
+    /// The medium the camera sits in.
+    pub camera_medium: MediumId,
 }
 
 /// A ray's hit, with what is needed to shade it.
@@ -78,6 +96,8 @@ pub struct SurfaceInteraction {
     pub wo: Vec3,
     pub material: u32,
     pub area_light: Option<u32>,
+    /// The media on both sides of the surface.
+    pub media: MediumInterface,
 }
 
 impl RenderSettings {
@@ -124,7 +144,15 @@ impl Scene {
             instances,
             camera,
             settings,
+            media: Vec::new(),
+            camera_medium: MediumId::VACUUM,
         }
+    }
+
+    /// The medium of an id, `None` for vacuum.
+    #[inline]
+    pub fn medium(&self, id: MediumId) -> Option<&Medium> {
+        id.index().map(|i| &self.media[i])
     }
 
     #[inline]
@@ -160,6 +188,7 @@ impl Scene {
             wo: -ray.d,
             material: info.material,
             area_light: light,
+            media: info.media,
         }
     }
 

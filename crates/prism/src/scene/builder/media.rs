@@ -1,23 +1,29 @@
-//! Participating-media declarations: `MakeNamedMedium` and `MediumInterface` (pbrt-v4
-//! section C.2). prism parses and keeps them, with the transform each medium is defined
-//! under, for the volumetric integrator to come; until then an entity that would sit in a
-//! medium (a shape, a light, the camera) is an error naming the medium, so a scene is
-//! never rendered without the media it asks for. Declaring media that nothing uses is
-//! fine, and `MediumInterface "" ""` means vacuum.
+//! Participating media: `MakeNamedMedium` and `MediumInterface` (pbrt-v4 section C.2)
+//! to `Medium` objects and the compact `MediumInterface` ids that shapes, the camera
+//! and the integrator use. A homogeneous medium is built at its declaration (so its
+//! parameter errors point there); the grid types are kept as declarations and are an
+//! error when something uses them. `MediumInterface "" ""` is vacuum.
+//!
+//! Parameters of `"homogeneous"` (pbrt-v4's names and defaults): `sigma_a`, `sigma_s`
+//! (spectra, 1), `scale` (1), `Le` (illuminant spectrum, 0), `Lescale` (1), `g` (0),
+//! and prism's `"string phase"`: `"hg"` (default, Henyey-Greenstein with `g`),
+//! `"isotropic"` or `"rayleigh"`.
 
 use super::*;
+use crate::medium::{self, HomogeneousMedium, MediumId, PhaseFunction};
 
 /// pbrt-v4's medium types.
 const MEDIUM_TYPES: &[&str] = &["homogeneous", "uniformgrid", "rgbgrid", "cloud", "nanovdb"];
 
-/// A `MakeNamedMedium` declaration as given.
+/// A `MakeNamedMedium` declaration.
 #[derive(Clone, Debug)]
-// The parameters and transform wait for the media issue's builder to read them.
-#[allow(dead_code)]
 pub(super) struct NamedMedium {
     pub class: String,
-    pub params: ParamSet,
-    /// The CTM at the declaration: the medium's world-from-medium transform.
+    /// The medium built from it, for the types prism renders.
+    pub id: Option<MediumId>,
+    /// The CTM at the declaration: the medium's world-from-medium transform, for the
+    /// grid media to come (a homogeneous medium does not need it).
+    #[allow(dead_code)]
     pub world_from_medium: Transform,
     pub loc: Loc,
 }
@@ -61,9 +67,22 @@ impl Builder {
                 format!("named medium \"{name}\" redefined (first at {})", first.loc),
             ));
         }
+        let id = if class == "homogeneous" {
+            let m = self.homogeneous_medium(name, &params, loc)?;
+            if self.media.len() >= u16::MAX as usize - 1 {
+                return Err(SceneError::at(
+                    loc,
+                    "too many media (prism's limit is 65534)",
+                ));
+            }
+            self.media.push(medium::Medium::Homogeneous(m));
+            Some(MediumId(self.media.len() as u16))
+        } else {
+            None
+        };
         let medium = NamedMedium {
             class,
-            params,
+            id,
             world_from_medium: self.static_ctm("a medium", loc),
             loc: loc.clone(),
         };
@@ -71,36 +90,132 @@ impl Builder {
         Ok(())
     }
 
-    /// An error if `directive` at `loc` would create an entity inside a medium.
-    pub(super) fn check_media_unused(&self, directive: &str, loc: &Loc) -> SceneResult<()> {
-        let mi = &self.gs.media;
-        self.check_medium(directive, &mi.inside, mi.loc.as_ref(), loc)?;
-        self.check_medium(directive, &mi.outside, mi.loc.as_ref(), loc)
+    /// pbrt-v4's `HomogeneousMedium::Create` plus prism's phase-function choice.
+    fn homogeneous_medium(
+        &mut self,
+        name: &str,
+        params: &ParamSet,
+        loc: &Loc,
+    ) -> SceneResult<HomogeneousMedium> {
+        if params.has("preset") {
+            let at = params.loc_of("preset").unwrap_or_else(|| loc.clone());
+            return Err(self.unsupported(&at, "a medium \"preset\" (measured scattering data)"));
+        }
+        let sigma_a = self
+            .spectrum(params, "sigma_a", SpectrumKind::Unbounded)?
+            .unwrap_or(Spectrum::Constant(1.0));
+        let sigma_s = self
+            .spectrum(params, "sigma_s", SpectrumKind::Unbounded)?
+            .unwrap_or(Spectrum::Constant(1.0));
+        let scale = params.get_one_float("scale", 1.0)?;
+        let le = self.spectrum(params, "Le", SpectrumKind::Illuminant)?;
+        let mut le_scale = params.get_one_float("Lescale", 1.0)?;
+        let le = match le {
+            Some(le) if le.max_value() > 0.0 => {
+                let at = params.loc_of("Le").unwrap_or_else(|| loc.clone());
+                le_scale *= photometric_scale(&le, "the medium's \"Le\"", &at)?;
+                le
+            }
+            _ => {
+                le_scale = 0.0;
+                Spectrum::Constant(0.0)
+            }
+        };
+        let phase = self.phase_function(params, loc)?;
+        for (what, v) in [("scale", scale), ("Lescale", le_scale)] {
+            if !(v >= 0.0 && v.is_finite()) {
+                let at = params.loc_of(what).unwrap_or_else(|| loc.clone());
+                return Err(SceneError::at(
+                    &at,
+                    format!("\"{what}\" must be finite and non-negative (got {v})"),
+                ));
+            }
+        }
+        self.check_unused(params, &format!("MakeNamedMedium \"{name}\" (homogeneous)"))?;
+        Ok(HomogeneousMedium::new(
+            sigma_a, sigma_s, scale, le, le_scale, phase,
+        ))
     }
 
-    /// An error if `name` (set at `set_at`) is a medium that `directive` at `loc` would use.
-    pub(super) fn check_medium(
-        &self,
+    /// `"string phase"` (prism extension: `hg`, `isotropic`, `rayleigh`) and `"float g"`.
+    fn phase_function(&mut self, params: &ParamSet, loc: &Loc) -> SceneResult<PhaseFunction> {
+        let kind = params.get_one_string("phase", "hg")?;
+        let g = params.get_one_float("g", 0.0)?;
+        let at = |n: &str| params.loc_of(n).unwrap_or_else(|| loc.clone());
+        match kind.as_str() {
+            "hg" => {
+                if !(g > -1.0 && g < 1.0) {
+                    return Err(SceneError::at(
+                        &at("g"),
+                        format!("\"g\" must lie in (-1, 1) (got {g})"),
+                    ));
+                }
+                Ok(PhaseFunction::HenyeyGreenstein { g })
+            }
+            "isotropic" | "rayleigh" => {
+                if params.has("g") && g != 0.0 {
+                    return Err(SceneError::at(
+                        &at("g"),
+                        format!("\"g\" applies to the \"hg\" phase function, not \"{kind}\""),
+                    ));
+                }
+                Ok(if kind == "rayleigh" {
+                    PhaseFunction::Rayleigh
+                } else {
+                    PhaseFunction::Isotropic
+                })
+            }
+            other => Err(SceneError::at(
+                &at("phase"),
+                format!("unknown phase function \"{other}\" (known: hg, isotropic, rayleigh)"),
+            )),
+        }
+    }
+
+    /// The current `MediumInterface` as ids, for an entity `directive` creates at `loc`.
+    pub(super) fn current_media(
+        &mut self,
+        directive: &str,
+        loc: &Loc,
+    ) -> SceneResult<medium::MediumInterface> {
+        let mi = self.gs.media.clone();
+        Ok(medium::MediumInterface {
+            inside: self.medium_id(directive, &mi.inside, mi.loc.as_ref(), loc)?,
+            outside: self.medium_id(directive, &mi.outside, mi.loc.as_ref(), loc)?,
+        })
+    }
+
+    /// The id of medium `name` (set at `set_at`) that `directive` at `loc` uses; an
+    /// error if it is not defined or of a type prism does not render.
+    pub(super) fn medium_id(
+        &mut self,
         directive: &str,
         name: &str,
         set_at: Option<&Loc>,
         loc: &Loc,
-    ) -> SceneResult<()> {
+    ) -> SceneResult<MediumId> {
         if name.is_empty() {
-            return Ok(());
+            return Ok(MediumId::VACUUM);
         }
-        let set_at = set_at
+        let set_at_msg = set_at
             .map(|l| format!(", MediumInterface at {l}"))
             .unwrap_or_default();
         match self.named_media.get(name) {
             None => Err(SceneError::at(
                 loc,
-                format!("{directive} uses medium \"{name}\" (not defined{set_at})"),
+                format!("{directive} uses medium \"{name}\" (not defined{set_at_msg})"),
             )),
+            Some(NamedMedium { id: Some(id), .. }) => {
+                let id = *id;
+                if self.first_medium_use.is_none() {
+                    self.first_medium_use = Some((name.to_owned(), loc.clone()));
+                }
+                Ok(id)
+            }
             Some(m) => Err(self.unsupported(
                 loc,
                 &format!(
-                    "{directive} in a participating medium (\"{name}\", {}{set_at})",
+                    "{directive} in a participating medium (\"{name}\", {}{set_at_msg})",
                     m.class
                 ),
             )),

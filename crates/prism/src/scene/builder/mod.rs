@@ -7,12 +7,15 @@ use super::pbrt::{
     parse_file, parse_str, ActiveTransform, Param, ParamSet, ParamType, ParseOptions, ParserTarget,
     SpectrumValue,
 };
-use super::{Loc, RenderSettings, Scene, SceneError, SceneResult, ShapeInfo, Warning};
+use super::{
+    IntegratorKind, Loc, RenderSettings, Scene, SceneError, SceneResult, ShapeInfo, Warning,
+};
 use crate::camera::Camera;
 use crate::film::Filter;
 use crate::geometry::Transform;
 use crate::light::{spectrum_to_photometric, DiffuseAreaLight, Light, PointLight};
 use crate::material::{ConductorSpectra, Material, Roughness};
+use crate::medium::MediumId;
 use crate::sampling::SamplerKind;
 use crate::shape::{ShapeRef, Shapes, Sphere, TriangleMesh};
 use crate::spectrum::named::{named_spectrum, std_illuminant_d65};
@@ -189,8 +192,15 @@ struct Builder {
     analytic_info: Vec<ShapeInfo>,
     materials: Vec<Material>,
     lights: Vec<Light>,
-    /// `MakeNamedMedium` declarations, kept for the media the renderer does not have yet.
+    /// `MakeNamedMedium` declarations by name.
     named_media: HashMap<String, NamedMedium>,
+    /// The media built (`MediumId(i)` is `media[i - 1]`).
+    media: Vec<crate::medium::Medium>,
+    /// The first entity placed in a medium (the medium's name and the entity's location),
+    /// which makes the scene need a volumetric integrator.
+    first_medium_use: Option<(String, Loc)>,
+    /// The media of the shape being built.
+    shape_media: crate::medium::MediumInterface,
     /// The camera's medium (the `MediumInterface` outside at `Camera`), if any.
     camera_medium: Option<(String, Loc)>,
     /// Object instancing: prototypes, the one being defined, and the instances.
@@ -234,6 +244,9 @@ impl Builder {
             }],
             lights: Vec::new(),
             named_media: HashMap::new(),
+            media: Vec::new(),
+            first_medium_use: None,
+            shape_media: crate::medium::MediumInterface::default(),
             camera_medium: None,
             objects: instance::Objects::default(),
             warnings: Vec::new(),
@@ -763,7 +776,9 @@ impl ParserTarget for Builder {
     fn light_source(&mut self, class: &str, mut params: ParamSet, loc: &Loc) -> SceneResult<()> {
         self.require_world("LightSource", loc)?;
         params.add_defaults(&self.gs.attributes.light);
-        self.check_media_unused("LightSource", loc)?;
+        // A light's own medium does not matter to the integrator (its shadow rays start
+        // at the receiving point), but it must exist.
+        self.current_media("LightSource", loc)?;
         self.light_source_from(class, params, loc)
     }
     fn area_light_source(
@@ -780,7 +795,7 @@ impl ParserTarget for Builder {
     fn shape(&mut self, class: &str, mut params: ParamSet, loc: &Loc) -> SceneResult<()> {
         self.require_world("Shape", loc)?;
         params.add_defaults(&self.gs.attributes.shape);
-        self.check_media_unused("Shape", loc)?;
+        self.shape_media = self.current_media("Shape", loc)?;
         self.check_shape_in_object(loc)?;
         self.shape_from(class, params, loc)
     }

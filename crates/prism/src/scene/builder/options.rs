@@ -97,9 +97,10 @@ impl Builder {
         self.check_unused(&film_params, "Film \"rgb\"")?;
 
         // Camera.
-        if let Some((medium, at)) = self.camera_medium.clone() {
-            self.check_medium("Camera", &medium, Some(&at), &cam.loc)?;
-        }
+        let camera_medium = match self.camera_medium.clone() {
+            Some((medium, at)) => self.medium_id("Camera", &medium, Some(&at), &cam.loc)?,
+            None => MediumId::VACUUM,
+        };
         if cam.name == "spherical" {
             // Surveying, the scene is read on with a perspective camera.
             self.on_unsupported(self.unsupported(&cam.loc, &format!("Camera \"{}\"", cam.name)))?;
@@ -307,12 +308,23 @@ impl Builder {
             self.integrator
                 .clone()
                 .unwrap_or(("volpath".into(), ParamSet::new(), eof.clone()));
+        let mut integrator = IntegratorKind::Path;
         match i_name.as_str() {
-            "path" => {}
-            // Without media (which prism rejects at their directives for now) volpath
-            // converges to the same image as path.
+            "path" => {
+                if let Some((medium, at)) = &self.first_medium_use {
+                    return Err(SceneError::at(
+                        &i_loc,
+                        format!(
+                            "Integrator \"path\" cannot render participating media (medium \"{medium}\" is used at {at}); use \"volpath\""
+                        ),
+                    ));
+                }
+            }
+            // Without media volpath converges to the same image as path, which is faster.
             "volpath" => {
-                if self.integrator.is_some() {
+                if self.first_medium_use.is_some() {
+                    integrator = IntegratorKind::VolPath;
+                } else if self.integrator.is_some() {
                     self.warn(&i_loc, "Integrator \"volpath\" is rendered with prism's \"path\" integrator (the scene has no media)");
                 }
             }
@@ -358,13 +370,14 @@ impl Builder {
             sampler: kind,
             spp: spp as u32,
             seed,
+            integrator,
             max_depth,
             regularize,
             max_component,
             exposure: exposure_time * iso / 100.0,
             spectral,
         };
-        let scene = Scene::new(
+        let mut scene = Scene::new(
             self.shapes,
             self.mesh_info,
             self.analytic_info,
@@ -374,6 +387,8 @@ impl Builder {
             camera,
             settings,
         );
+        scene.media = self.media;
+        scene.camera_medium = camera_medium;
         Ok(Loaded {
             scene,
             warnings: self.warnings,

@@ -129,6 +129,7 @@ impl Builder {
                 let area_light = self.area_lights_for(&tris)?;
                 self.mesh_info.push(ShapeInfo {
                     material: self.gs.material,
+                    media: self.shape_media,
                     area_light,
                 });
                 Ok(())
@@ -291,6 +292,7 @@ impl Builder {
         let area_light = self.area_lights_for(&tris)?;
         self.mesh_info.push(ShapeInfo {
             material: self.gs.material,
+            media: self.shape_media,
             area_light,
         });
         Ok(())
@@ -303,6 +305,7 @@ impl Builder {
         let area_light = self.area_lights_for(&[ShapeRef::Analytic(i)])?;
         self.analytic_info.push(ShapeInfo {
             material: self.gs.material,
+            media: self.shape_media,
             area_light,
         });
         Ok(())
@@ -398,6 +401,7 @@ impl Builder {
         }
         self.mesh_info.push(ShapeInfo {
             material: self.gs.material,
+            media: self.shape_media,
             area_light,
         });
         Ok(())
@@ -457,6 +461,7 @@ impl Builder {
             .map_err(|e| SceneError::at(loc, format!("deforming mesh: {e}")))?;
         let info = ShapeInfo {
             material: self.gs.material,
+            media: self.shape_media,
             area_light: None,
         };
         self.add_deforming(mesh, info);

@@ -1,0 +1,443 @@
+//! Volumetric path tracing: pbrt-v4's `VolPathIntegrator` (4th ed. section 14.3) on
+//! Miller et al. 2019's null-scattering formulation. Distances are sampled by delta
+//! tracking against each medium's majorant (`medium::sample_t_maj`) at the hero
+//! wavelength; absorption, real and null scattering are chosen with probabilities
+//! sigma_a, sigma_s, sigma_n over sigma_maj. The other wavelengths keep their own
+//! contributions through the rescaled path probabilities `r_u` (unidirectional, the
+//! sampling actually done) and `r_l` (as if the last vertex had been found by light
+//! sampling), both divided by the hero wavelength's density: a path's estimate divides
+//! by their average over the wavelengths (spectral MIS), so chromatic media do not
+//! terminate the secondary wavelengths. Shadow rays estimate the transmittance by ratio
+//! tracking, crossing interface surfaces and stopping at any other.
+
+use super::RayCounter;
+use crate::geometry::ray::offset_ray_origin;
+use crate::geometry::Ray;
+use crate::material::{Bsdf, BxdfFlags, Material, MaterialEvalContext, TransportMode};
+use crate::medium::{sample_t_maj, MediumId, PhaseFunction};
+use crate::sampling::rng::{hash, SplitMix64};
+use crate::sampling::Sampler;
+use crate::scene::{Scene, SurfaceInteraction};
+use crate::spectrum::{SampledSpectrum, SampledWavelengths};
+use glam::Vec3;
+
+/// Shadow rays cross at most this many interface surfaces (a guard against a ray
+/// trapped between coincident interfaces).
+const MAX_INTERFACE_CROSSINGS: u32 = 256;
+
+/// Where the last real scattering happened, for the light-sampling density of emission
+/// found by the next ray.
+#[derive(Clone, Copy)]
+struct PrevVertex {
+    p: Vec3,
+}
+
+/// How a light sample's scattering is evaluated: by a BSDF at a surface or by the
+/// phase function at a point in a medium.
+enum Scatter<'a> {
+    Surface {
+        si: &'a SurfaceInteraction,
+        bsdf: &'a Bsdf,
+        /// `si.wo` in the BSDF's local frame.
+        wo: Vec3,
+        flags: BxdfFlags,
+    },
+    Medium {
+        p: Vec3,
+        wo: Vec3,
+        phase: PhaseFunction,
+    },
+}
+
+/// Radiance arriving along `ray` at the camera, which sits in `scene.camera_medium`.
+pub fn li(
+    scene: &Scene,
+    ray: Ray,
+    lambda: &mut SampledWavelengths,
+    sampler: &mut Sampler,
+    rays: &mut RayCounter,
+) -> SampledSpectrum {
+    let max_depth = scene.settings.max_depth;
+    let mut l = SampledSpectrum::ZERO;
+    let mut beta = SampledSpectrum::ONE;
+    let mut r_u = SampledSpectrum::ONE;
+    let mut r_l = SampledSpectrum::ONE;
+    let mut specular_bounce = false;
+    let mut any_non_specular = false;
+    let mut eta_scale = 1.0f32;
+    let mut depth = 0u32;
+    let mut ray = ray;
+    let mut medium = scene.camera_medium;
+    let mut prev = PrevVertex { p: ray.o };
+
+    loop {
+        rays.camera_or_bounce += 1;
+        let si = scene.intersect(&ray, f32::INFINITY);
+
+        if let Some(m) = scene.medium(medium) {
+            let mut scattered = false;
+            let mut terminated = false;
+            let t_max = si.as_ref().map_or(f32::INFINITY, |s| s.t);
+            let h0 = sampler.get_1d().to_bits() as u64;
+            let h1 = sampler.get_1d().to_bits() as u64;
+            let mut rng = SplitMix64::new(hash(&[h0, h1]));
+            let u = sampler.get_1d();
+            let t_maj = sample_t_maj(m, ray.o, ray.d, t_max, u, &mut rng, lambda, |c, rng| {
+                let mp = &c.props;
+                // Emission along the path (sigma_a Le), weighted as found by delta tracking.
+                if depth < max_depth && !mp.le.is_zero() {
+                    let pdf = c.sigma_maj[0] * c.t_maj[0];
+                    let betap = beta * c.t_maj / pdf;
+                    let r_e = r_u * c.sigma_maj * c.t_maj / pdf;
+                    if !r_e.is_zero() {
+                        l += betap * mp.sigma_a * mp.le / r_e.average();
+                    }
+                }
+                // Absorption, real or null scattering, by their hero-wavelength shares.
+                let p_absorb = mp.sigma_a[0] / c.sigma_maj[0];
+                let p_scatter = mp.sigma_s[0] / c.sigma_maj[0];
+                let p_null = (1.0 - p_absorb - p_scatter).max(0.0);
+                let um = rng.uniform() * (p_absorb + p_scatter + p_null);
+                if um < p_absorb {
+                    terminated = true;
+                    false
+                } else if um < p_absorb + p_scatter {
+                    if depth >= max_depth {
+                        terminated = true;
+                        return false;
+                    }
+                    depth += 1;
+                    let pdf = c.t_maj[0] * mp.sigma_s[0];
+                    beta *= c.t_maj * mp.sigma_s / pdf;
+                    r_u *= c.t_maj * mp.sigma_s / pdf;
+                    if !beta.is_zero() && !r_u.is_zero() {
+                        let wo = -ray.d;
+                        let scatter = Scatter::Medium {
+                            p: c.p,
+                            wo,
+                            phase: mp.phase,
+                        };
+                        l += sample_ld(
+                            scene, &scatter, medium, ray.time, beta, r_u, lambda, sampler, rays,
+                        );
+                        let ps = mp.phase.sample_p(wo, sampler.get_2d());
+                        if ps.pdf <= 0.0 {
+                            terminated = true;
+                            return false;
+                        }
+                        beta *= ps.p / ps.pdf;
+                        r_l = r_u / ps.pdf;
+                        prev = PrevVertex { p: c.p };
+                        scattered = true;
+                        ray = Ray {
+                            o: c.p,
+                            d: ps.wi,
+                            time: ray.time,
+                        };
+                        specular_bounce = false;
+                        any_non_specular = true;
+                    }
+                    false
+                } else {
+                    let sigma_n = (c.sigma_maj - mp.sigma_a - mp.sigma_s).clamp_zero();
+                    let pdf = c.t_maj[0] * sigma_n[0];
+                    if pdf == 0.0 {
+                        beta = SampledSpectrum::ZERO;
+                        return false;
+                    }
+                    beta *= c.t_maj * sigma_n / pdf;
+                    r_u *= c.t_maj * sigma_n / pdf;
+                    r_l *= c.t_maj * c.sigma_maj / pdf;
+                    !beta.is_zero() && !r_u.is_zero()
+                }
+            });
+            if terminated || beta.is_zero() || r_u.is_zero() {
+                return l;
+            }
+            if scattered {
+                continue;
+            }
+            // Reached the surface (or infinity): the majorant transmittance over the rest.
+            let w = t_maj / t_maj[0];
+            beta *= w;
+            r_u *= w;
+            r_l *= w;
+            if !beta.is_finite() {
+                return l;
+            }
+        }
+
+        let Some(si) = si else {
+            for &i in &scene.infinite_lights {
+                let light = &scene.lights[i as usize];
+                let le = light.le(ray.d, lambda);
+                if le.is_zero() {
+                    continue;
+                }
+                if depth == 0 || specular_bounce {
+                    l += beta * le / r_u.average();
+                } else {
+                    let pdf_light =
+                        scene.light_sampler.pmf(i as usize) * light.pdf_li_infinite(ray.d, true);
+                    let r_l = r_l * pdf_light;
+                    l += beta * le / (r_u + r_l).average();
+                }
+            }
+            break;
+        };
+
+        // Emission found by the path.
+        if let Some(li) = si.area_light {
+            let light = &scene.lights[li as usize];
+            let le = light.area_radiance(si.hit.n, si.wo, lambda);
+            if !le.is_zero() {
+                if depth == 0 || specular_bounce {
+                    l += beta * le / r_u.average();
+                } else {
+                    let pdf_light = scene.light_sampler.pmf(li as usize)
+                        * light.pdf_li(&scene.shapes, prev.p, si.hit.p, si.hit.n, ray.time);
+                    let r_l = r_l * pdf_light;
+                    l += beta * le / (r_u + r_l).average();
+                }
+            }
+        }
+
+        let ctx = MaterialEvalContext::new(si.hit.p, si.hit.n, si.hit.uv, si.wo);
+        let material = scene.materials[si.material as usize].resolve(&ctx);
+        let bxdf = if matches!(material, Material::Interface) {
+            None
+        } else {
+            material.bxdf_for_path(&ctx, lambda)
+        };
+        let Some(mut bxdf) = bxdf else {
+            // The surface only bounds media: cross it without counting a bounce. Shadow
+            // rays cross it too, so emission beyond keeps its MIS weight (pbrt-v4).
+            medium = si.media.medium_towards(si.hit.n, ray.d, medium);
+            ray = Ray {
+                o: offset_ray_origin(si.hit.p, si.hit.n, ray.d),
+                d: ray.d,
+                time: ray.time,
+            };
+            continue;
+        };
+        if depth >= max_depth {
+            break;
+        }
+        depth += 1;
+        if scene.settings.regularize && any_non_specular {
+            bxdf.regularize();
+        }
+        let bsdf = Bsdf::new(si.hit.ns, si.hit.dpdu, bxdf);
+        let flags = bsdf.flags();
+        let wo = bsdf.render_to_local(si.wo);
+
+        if flags.is_non_specular() {
+            let scatter = Scatter::Surface {
+                si: &si,
+                bsdf: &bsdf,
+                wo,
+                flags,
+            };
+            l += sample_ld(
+                scene, &scatter, medium, ray.time, beta, r_u, lambda, sampler, rays,
+            );
+        } else {
+            // Keep the sample dimensions aligned whatever the material.
+            sampler.get_1d();
+            sampler.get_2d();
+        }
+
+        let uc = sampler.get_1d();
+        let u = sampler.get_2d();
+        let Some((bs, cos)) = bsdf.sample_f_with_local_wo(wo, uc, u, TransportMode::Radiance)
+        else {
+            break;
+        };
+        beta *= bs.f * (cos / bs.pdf);
+        let pdf_bsdf = if bs.pdf_is_proportional {
+            bsdf.pdf_with_local_wo(wo, bs.wi, TransportMode::Radiance)
+        } else {
+            bs.pdf
+        };
+        r_l = r_u / pdf_bsdf;
+        specular_bounce = bs.is_specular();
+        any_non_specular |= !specular_bounce;
+        if bs.is_transmission() {
+            eta_scale *= bs.eta * bs.eta;
+        }
+        prev = PrevVertex { p: si.hit.p };
+        medium = si.media.medium_towards(si.hit.n, bs.wi, medium);
+        ray = Ray {
+            o: offset_ray_origin(si.hit.p, si.hit.n, bs.wi),
+            d: bs.wi,
+            time: ray.time,
+        };
+
+        let rr_beta = (beta * eta_scale / r_u.average()).max_component();
+        let u_rr = sampler.get_1d();
+        if rr_beta < 1.0 && depth > 1 {
+            let q = (1.0 - rr_beta).max(0.0);
+            if u_rr < q {
+                break;
+            }
+            beta /= 1.0 - q;
+        }
+        if beta.is_zero() || !beta.is_finite() {
+            break;
+        }
+    }
+    l
+}
+
+/// Direct lighting at a scattering vertex by light sampling, with the transmittance of
+/// the media on the way (ratio tracking), MIS-weighted against BSDF or phase sampling
+/// through the rescaled probabilities: `r_p` is the path's `r_u` at the vertex.
+#[inline]
+#[allow(clippy::too_many_arguments)]
+fn sample_ld(
+    scene: &Scene,
+    scatter: &Scatter,
+    medium: MediumId,
+    time: f32,
+    beta: SampledSpectrum,
+    r_p: SampledSpectrum,
+    lambda: &SampledWavelengths,
+    sampler: &mut Sampler,
+    rays: &mut RayCounter,
+) -> SampledSpectrum {
+    let ul = sampler.get_1d();
+    let u = sampler.get_2d();
+    let p_ref = match *scatter {
+        Scatter::Surface { si, flags, .. } => {
+            // The reference point sits on the side the light may arrive from.
+            if flags.is_reflective() && !flags.is_transmissive() {
+                offset_ray_origin(si.hit.p, si.hit.n, si.wo)
+            } else if flags.is_transmissive() && !flags.is_reflective() {
+                offset_ray_origin(si.hit.p, si.hit.n, -si.wo)
+            } else {
+                si.hit.p
+            }
+        }
+        Scatter::Medium { p, .. } => p,
+    };
+    let Some((li, pmf)) = scene.light_sampler.sample(ul) else {
+        return SampledSpectrum::ZERO;
+    };
+    let light = &scene.lights[li];
+    let Some(ls) = light.sample_li(&scene.shapes, p_ref, u, lambda, true, time) else {
+        return SampledSpectrum::ZERO;
+    };
+    if ls.l.is_zero() || ls.pdf <= 0.0 {
+        return SampledSpectrum::ZERO;
+    }
+    let p_l = pmf * ls.pdf;
+    let (f_hat, scatter_pdf, o, mut ray_medium) = match *scatter {
+        Scatter::Surface { si, bsdf, wo, .. } => {
+            let (f, pdf, cos) = bsdf.eval_with_local_wo(wo, ls.wi, TransportMode::Radiance);
+            (
+                f * cos,
+                pdf,
+                offset_ray_origin(si.hit.p, si.hit.n, ls.wi),
+                si.media.medium_towards(si.hit.n, ls.wi, medium),
+            )
+        }
+        Scatter::Medium { p, wo, phase } => {
+            let v = phase.p(wo, ls.wi);
+            (SampledSpectrum::splat(v), phase.pdf(wo, ls.wi), p, medium)
+        }
+    };
+    if f_hat.is_zero() {
+        return SampledSpectrum::ZERO;
+    }
+    let target = if light.is_delta() {
+        ls.p_light
+    } else {
+        offset_ray_origin(ls.p_light, ls.n_light, -ls.wi)
+    };
+
+    // Transmittance along the shadow ray: ratio tracking in each medium it crosses.
+    let mut t_ray = SampledSpectrum::ONE;
+    let mut r_l = SampledSpectrum::ONE;
+    let mut r_u = SampledSpectrum::ONE;
+    let mut o = o;
+    for _ in 0..MAX_INTERFACE_CROSSINGS {
+        let to = target - o;
+        let dist = to.length();
+        if !(dist > 0.0) {
+            break;
+        }
+        let ray = Ray {
+            o,
+            d: to / dist,
+            time,
+        };
+        let t_end = dist * (1.0 - 1e-4);
+        rays.shadow += 1;
+        let si = scene.intersect(&ray, t_end);
+        if let Some(s) = &si {
+            if !is_interface(scene, s) {
+                return SampledSpectrum::ZERO;
+            }
+        }
+        if let Some(m) = scene.medium(ray_medium) {
+            let t_max = si.as_ref().map_or(t_end, |s| s.t);
+            let mut rng = SplitMix64::new(hash(&[
+                ray.o.x.to_bits() as u64 | (ray.o.y.to_bits() as u64) << 32,
+                ray.o.z.to_bits() as u64 | (ray.d.x.to_bits() as u64) << 32,
+                ray.d.y.to_bits() as u64 | (ray.d.z.to_bits() as u64) << 32,
+            ]));
+            let u = rng.uniform();
+            let t_maj = sample_t_maj(m, ray.o, ray.d, t_max, u, &mut rng, lambda, |c, rng| {
+                let sigma_n = (c.sigma_maj - c.props.sigma_a - c.props.sigma_s).clamp_zero();
+                let pdf = c.t_maj[0] * c.sigma_maj[0];
+                t_ray *= c.t_maj * sigma_n / pdf;
+                r_l *= c.t_maj * c.sigma_maj / pdf;
+                r_u *= c.t_maj * sigma_n / pdf;
+                // Russian roulette on low transmittance (pbrt-v4's 0.05 / 0.75).
+                let tr = t_ray / (r_l + r_u).average();
+                if tr.max_component() < 0.05 {
+                    if rng.uniform() < 0.75 {
+                        t_ray = SampledSpectrum::ZERO;
+                    } else {
+                        t_ray /= 0.25;
+                    }
+                }
+                !t_ray.is_zero()
+            });
+            let w = t_maj / t_maj[0];
+            t_ray *= w;
+            r_l *= w;
+            r_u *= w;
+        }
+        if t_ray.is_zero() || !t_ray.is_finite() {
+            return SampledSpectrum::ZERO;
+        }
+        let Some(s) = si else {
+            break;
+        };
+        ray_medium = s.media.medium_towards(s.hit.n, ray.d, ray_medium);
+        o = offset_ray_origin(s.hit.p, s.hit.n, ray.d);
+    }
+
+    let r_l = r_l * r_p * p_l;
+    let r_u = r_u * r_p * scatter_pdf;
+    if light.is_delta() {
+        beta * f_hat * t_ray * ls.l / r_l.average()
+    } else {
+        beta * f_hat * t_ray * ls.l / (r_l + r_u).average()
+    }
+}
+
+/// True if the surface only bounds media (shadow rays pass through it).
+#[inline]
+fn is_interface(scene: &Scene, si: &SurfaceInteraction) -> bool {
+    let m = &scene.materials[si.material as usize];
+    match m {
+        Material::Interface => true,
+        Material::Mix(_) => {
+            let ctx = MaterialEvalContext::new(si.hit.p, si.hit.n, si.hit.uv, si.wo);
+            matches!(m.resolve(&ctx), Material::Interface)
+        }
+        _ => false,
+    }
+}
