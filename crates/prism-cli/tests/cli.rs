@@ -522,7 +522,7 @@ fn info_describes_the_scene_and_lists_what_prism_lacks() {
          Shape \"trianglemesh\" \"integer indices\" [ 0 1 2 ] \"point3 P\" [ 0 0 0  1 0 0  0 1 0 ]\n\
          Shape \"sphere\" \"float bogus\" 1\n\
          ObjectBegin \"o\"\nShape \"sphere\"\nObjectEnd\nObjectInstance \"o\"\nTranslate 5 0 0\nObjectInstance \"o\"\n\
-         MakeNamedMedium \"fog\" \"string type\" \"homogeneous\"\nMediumInterface \"fog\" \"\"\nShape \"sphere\"\n\
+         MakeNamedMedium \"fog\" \"string type\" \"cloud\"\nMediumInterface \"fog\" \"\"\nShape \"sphere\"\n\
          MediumInterface \"\" \"\"\nShape \"curve\"\n",
     );
     let o = prism(&dir, &["info", "s.pbrt"]);
@@ -538,7 +538,7 @@ fn info_describes_the_scene_and_lists_what_prism_lacks() {
         // Unknown parameters are warnings here, and every missing feature is listed.
         "s.pbrt:5:16: unknown parameter \"float bogus\"",
         "missing:    2 uses",
-        "s.pbrt:14:1: Shape in a participating medium (\"fog\", homogeneous, MediumInterface at s.pbrt:13:1) is not supported",
+        "s.pbrt:14:1: Shape in a participating medium (\"fog\", cloud, MediumInterface at s.pbrt:13:1) is not supported",
         "s.pbrt:16:1: Shape \"curve\" is not supported",
     ] {
         assert!(out.contains(want), "want {want:?} in:\n{out}");

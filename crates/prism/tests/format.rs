@@ -7,6 +7,8 @@ mod common;
 use common::*;
 use glam::{Vec2, Vec3};
 use prism::camera::{CameraSample, Projection};
+use prism::medium::{MediumId, MediumInterface};
+use prism::scene::IntegratorKind;
 
 fn ray_at(s: &prism::scene::Scene, x: f32, y: f32) -> prism::geometry::Ray {
     s.camera.generate_ray(&CameraSample {
@@ -162,28 +164,44 @@ fn attribute_errors_are_located() {
 }
 
 #[test]
-fn media_are_declared_and_kept_but_using_one_is_unsupported() {
+fn media_are_resolved_to_ids_and_grid_types_are_unsupported() {
     // Declared but unused media, and an explicit vacuum interface, render as before.
     let s = world(
         "MakeNamedMedium \"fog\" \"string type\" \"homogeneous\" \"rgb sigma_a\" [ 1 1 1 ]\n\
          MediumInterface \"\" \"\"\nShape \"sphere\"\n",
     );
     assert_eq!(s.shapes.analytic.len(), 1);
+    assert_eq!(s.settings.integrator, IntegratorKind::Path);
+    assert!(s.analytic_info[0].media == MediumInterface::default());
+    // A shape inside a homogeneous medium gets its id; the scene renders with volpath.
     let decl = "MakeNamedMedium \"fog\" \"string type\" \"homogeneous\"\n";
+    let s = world(&format!(
+        "{decl}MediumInterface \"fog\" \"\"\nShape \"sphere\"\n"
+    ));
+    assert_eq!(s.media.len(), 1);
+    assert_eq!(s.analytic_info[0].media.inside, MediumId(1));
+    assert_eq!(s.analytic_info[0].media.outside, MediumId::VACUUM);
+    assert_eq!(s.settings.integrator, IntegratorKind::VolPath);
+    // The camera's medium is the outside one at Camera.
+    let s = scene(&format!(
+        "{decl}MediumInterface \"\" \"fog\"\nCamera \"perspective\"\nWorldBegin\n"
+    ));
+    assert_eq!(s.camera_medium, MediumId(1));
+    let grid = "MakeNamedMedium \"g\" \"string type\" \"uniformgrid\"\n";
     assert_error_at(
-        &format!("WorldBegin\n{decl}MediumInterface \"fog\" \"\"\nShape \"sphere\"\n"),
+        &format!("WorldBegin\n{grid}MediumInterface \"g\" \"\"\nShape \"sphere\"\n"),
         "Shape",
-        &["fog", "homogeneous", "not supported", "t.pbrt:3:1"],
+        &["\"g\"", "uniformgrid", "not supported", "t.pbrt:3:1"],
     );
     assert_error_at(
-        &format!("WorldBegin\n{decl}MediumInterface \"fog\"\nLightSource \"point\"\n"),
+        &format!("WorldBegin\n{grid}MediumInterface \"g\"\nLightSource \"point\"\n"),
         "LightSource",
-        &["fog", "not supported"],
+        &["\"g\"", "not supported"],
     );
     assert_error_at(
-        &format!("{decl}MediumInterface \"\" \"fog\"\nCamera \"perspective\"\nWorldBegin\n"),
+        &format!("{grid}MediumInterface \"\" \"g\"\nCamera \"perspective\"\nWorldBegin\n"),
         "Camera",
-        &["fog", "not supported"],
+        &["\"g\"", "not supported"],
     );
     assert_error_at(
         "WorldBegin\nMediumInterface \"smoke\" \"\"\nShape \"sphere\"\n",
