@@ -15,6 +15,9 @@ const DOSHUFFLE: u8 = 0x01;
 const MEMCPYED: u8 = 0x02;
 const DOBITSHUFFLE: u8 = 0x04;
 const DONT_SPLIT: u8 = 0x10;
+/// c-blosc's limits for splitting a block into per-byte streams.
+const MAX_SPLITS: usize = 16;
+const MIN_BUFFERSIZE: usize = 128;
 
 /// Codec numbers in the flags' top three bits.
 const CODEC_LZ4: u8 = 1;
@@ -114,7 +117,13 @@ pub fn decompress_chunk(chunk: &[u8], expected: usize) -> Result<(Vec<u8>, usize
         let leftover = bsize < h.blocksize;
         let dest = &mut out[j * h.blocksize..j * h.blocksize + bsize];
         let shuffle = h.flags & DOSHUFFLE != 0 && h.typesize > 1;
-        let nsplits = if h.flags & DONT_SPLIT == 0 && !leftover && bsize % h.typesize == 0 {
+        // As c-blosc's blosc_d, including its rule from before the split flag existed.
+        let nsplits = if h.flags & DONT_SPLIT == 0
+            && h.typesize <= MAX_SPLITS
+            && bsize / h.typesize >= MIN_BUFFERSIZE
+            && !leftover
+            && bsize % h.typesize == 0
+        {
             h.typesize
         } else {
             1
@@ -207,7 +216,11 @@ pub fn compress_chunk(data: &[u8], typesize: usize, blocksize: usize, split: boo
         starts.push((head + body.len()) as u32);
         let shuffled = shuffle(block, typesize);
         let leftover = block.len() < blocksize;
-        let nsplits = if split && !leftover { typesize } else { 1 };
+        let nsplits = if split && !leftover && block.len() / typesize >= MIN_BUFFERSIZE {
+            typesize
+        } else {
+            1
+        };
         let len = block.len() / nsplits;
         for s in 0..nsplits {
             let part = &shuffled[s * len..(s + 1) * len];

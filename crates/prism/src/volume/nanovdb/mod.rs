@@ -54,7 +54,7 @@ pub(crate) const MAGIC_FILE: u64 = 0x3242_4456_6f6e_614e;
 /// The only major version of the format.
 pub(crate) const MAJOR_VERSION: u32 = 32;
 
-/// A packed `major.minor.patch` NanoVDB version (21, 11 and 10 bits).
+/// A packed `major.minor.patch` NanoVDB version (11, 11 and 10 bits from the top).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Version(pub u32);
 
