@@ -437,3 +437,91 @@ fn truncated_or_corrupted_files_are_errors_not_panics() {
         }
     }
 }
+
+#[test]
+#[ignore = "timing only: cargo test --release -p prism --lib volume -- --ignored --nocapture"]
+fn lookup_speed() {
+    use crate::volume::{GridDensity, SampledGrid};
+    use std::hint::black_box;
+    use std::time::Instant;
+    let n = 96;
+    let mut spec = GridSpec::new("density", GridType::FLOAT);
+    let mut r = Lcg(1);
+    let mut dense = Vec::with_capacity(n * n * n);
+    for z in 0..n as i32 {
+        for y in 0..n as i32 {
+            for x in 0..n as i32 {
+                let v = r.next();
+                spec.voxels.insert((x, y, z), v);
+                dense.push(v);
+            }
+        }
+    }
+    let f = NanoVdbFile::from_bytes(file_of(&[&spec], Codec::None), "speed.nvdb").unwrap();
+    let t = Instant::now();
+    let g = f.float_grid("density").unwrap();
+    println!(
+        "decode {} voxels: {:.1} ms",
+        n * n * n,
+        t.elapsed().as_secs_f64() * 1e3
+    );
+    let pts: Vec<Vec3> = (0..1_000_000)
+        .map(|_| Vec3::new(r.next(), r.next(), r.next()) * (n as f32 - 1.0))
+        .collect();
+    let t = Instant::now();
+    let mut s = 0.0;
+    for p in &pts {
+        s += g.value(black_box(p.as_ivec3()));
+    }
+    black_box(s);
+    println!(
+        "NanoVdbGrid::value: {:.1} ns",
+        t.elapsed().as_nanos() as f64 / pts.len() as f64
+    );
+    let t = Instant::now();
+    for p in &pts {
+        s += g.sample_index(black_box(*p));
+    }
+    black_box(s);
+    println!(
+        "NanoVdbGrid::sample_index: {:.1} ns",
+        t.elapsed().as_nanos() as f64 / pts.len() as f64
+    );
+    let grid = SampledGrid::new(dense, n as i64, n as i64, n as i64).unwrap();
+    let t = Instant::now();
+    for p in &pts {
+        s += grid.lookup(black_box(*p / n as f32));
+    }
+    black_box(s);
+    println!(
+        "SampledGrid::lookup: {:.1} ns",
+        t.elapsed().as_nanos() as f64 / pts.len() as f64
+    );
+    let b = g.world_bounds();
+    let t = Instant::now();
+    let m = MajorantGrid::from_field(&g, b, IVec3::splat(16));
+    println!(
+        "16^3 majorant over the NanoVDB grid: {:.1} ms",
+        t.elapsed().as_secs_f64() * 1e3
+    );
+    let field = GridDensity { grid, bounds: b };
+    let t = Instant::now();
+    let m2 = MajorantGrid::from_field(&field, b, IVec3::splat(16));
+    println!(
+        "16^3 majorant over the dense grid: {:.1} ms",
+        t.elapsed().as_secs_f64() * 1e3
+    );
+    assert_eq!(m.max(), m2.max());
+    let t = Instant::now();
+    let mut segs = 0;
+    for i in 0..100_000 {
+        let o = pts[i] - Vec3::splat(n as f32);
+        let d = (pts[i + 1] - o).normalize();
+        segs += m.ray_segments(black_box(o), d, 1e4).count();
+    }
+    println!(
+        "DDA: {:.1} ns per ray, {:.1} segments per ray",
+        t.elapsed().as_nanos() as f64 / 1e5,
+        segs as f64 / 1e5
+    );
+}
