@@ -47,15 +47,15 @@ impl HomogeneousMedium {
 }
 
 impl MediumModel for HomogeneousMedium {
-    type Majorants = std::option::IntoIter<MajorantSegment>;
+    type Majorants<'a> = std::option::IntoIter<MajorantSegment>;
 
-    fn majorants(
-        &self,
+    fn majorants<'a>(
+        &'a self,
         _o: Vec3,
         _d: Vec3,
         t_max: f32,
         lambda: &SampledWavelengths,
-    ) -> Self::Majorants {
+    ) -> Self::Majorants<'a> {
         Some(MajorantSegment {
             t_min: 0.0,
             t_max,

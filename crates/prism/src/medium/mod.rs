@@ -13,11 +13,15 @@
 //! tracking. Grid media (module `volume`) plug in by implementing [`MediumModel`] and
 //! adding a variant to [`Medium`] (and its majorant iterator to [`Majorants`]).
 
+pub mod grid;
 pub mod homogeneous;
 pub mod phase;
+pub mod rgbgrid;
 
+pub use grid::{DensityMedium, GridMajorants};
 pub use homogeneous::HomogeneousMedium;
 pub use phase::{PhaseFunction, PhaseSample};
+pub use rgbgrid::RgbGridMedium;
 
 use crate::sampling::rng::SplitMix64;
 use crate::spectrum::{SampledSpectrum, SampledWavelengths};
@@ -95,17 +99,19 @@ pub struct MajorantSegment {
 
 /// What a medium implementation provides (pbrt-v4's `Medium` interface).
 pub trait MediumModel {
-    type Majorants: Iterator<Item = MajorantSegment>;
+    type Majorants<'a>: Iterator<Item = MajorantSegment>
+    where
+        Self: 'a;
 
     /// The majorant segments along the ray `o + t d` (unit `d`) for t in [0, t_max),
     /// in order; stretches without medium are left out.
-    fn majorants(
-        &self,
+    fn majorants<'a>(
+        &'a self,
         o: Vec3,
         d: Vec3,
         t_max: f32,
         lambda: &SampledWavelengths,
-    ) -> Self::Majorants;
+    ) -> Self::Majorants<'a>;
 
     /// Coefficients, emission and phase function at `p`.
     fn properties(&self, p: Vec3, lambda: &SampledWavelengths) -> MediumProperties;
@@ -118,30 +124,43 @@ pub trait MediumModel {
 #[derive(Clone, Debug)]
 pub enum Medium {
     Homogeneous(HomogeneousMedium),
+    /// `uniformgrid`, `nanovdb` and `cloud`.
+    Density(Box<DensityMedium>),
+    Rgb(Box<RgbGridMedium>),
 }
 
 /// The majorant iterator of any [`Medium`].
-pub enum Majorants {
-    Homogeneous(<HomogeneousMedium as MediumModel>::Majorants),
+pub enum Majorants<'a> {
+    Homogeneous(<HomogeneousMedium as MediumModel>::Majorants<'a>),
+    Grid(GridMajorants<'a>),
 }
 
-impl Iterator for Majorants {
+impl Iterator for Majorants<'_> {
     type Item = MajorantSegment;
     #[inline]
     fn next(&mut self) -> Option<MajorantSegment> {
         match self {
             Majorants::Homogeneous(it) => it.next(),
+            Majorants::Grid(it) => it.next(),
         }
     }
 }
 
 impl MediumModel for Medium {
-    type Majorants = Majorants;
+    type Majorants<'a> = Majorants<'a>;
 
     #[inline]
-    fn majorants(&self, o: Vec3, d: Vec3, t_max: f32, lambda: &SampledWavelengths) -> Majorants {
+    fn majorants<'a>(
+        &'a self,
+        o: Vec3,
+        d: Vec3,
+        t_max: f32,
+        lambda: &SampledWavelengths,
+    ) -> Majorants<'a> {
         match self {
             Medium::Homogeneous(m) => Majorants::Homogeneous(m.majorants(o, d, t_max, lambda)),
+            Medium::Density(m) => Majorants::Grid(m.majorants(o, d, t_max, lambda)),
+            Medium::Rgb(m) => Majorants::Grid(m.majorants(o, d, t_max, lambda)),
         }
     }
 
@@ -149,12 +168,16 @@ impl MediumModel for Medium {
     fn properties(&self, p: Vec3, lambda: &SampledWavelengths) -> MediumProperties {
         match self {
             Medium::Homogeneous(m) => m.properties(p, lambda),
+            Medium::Density(m) => m.properties(p, lambda),
+            Medium::Rgb(m) => m.properties(p, lambda),
         }
     }
 
     fn is_emissive(&self) -> bool {
         match self {
             Medium::Homogeneous(m) => m.is_emissive(),
+            Medium::Density(m) => m.is_emissive(),
+            Medium::Rgb(m) => m.is_emissive(),
         }
     }
 }
@@ -308,8 +331,14 @@ mod tests {
         // Standard error measured from the samples; allow 4.
         struct Doubled(Medium);
         impl MediumModel for Doubled {
-            type Majorants = Majorants;
-            fn majorants(&self, o: Vec3, d: Vec3, t: f32, l: &SampledWavelengths) -> Majorants {
+            type Majorants<'a> = Majorants<'a>;
+            fn majorants<'a>(
+                &'a self,
+                o: Vec3,
+                d: Vec3,
+                t: f32,
+                l: &SampledWavelengths,
+            ) -> Majorants<'a> {
                 let mut it = self.0.majorants(o, d, t, l);
                 let s = it.next().unwrap();
                 Majorants::Homogeneous(

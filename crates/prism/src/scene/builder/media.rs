@@ -67,23 +67,24 @@ impl Builder {
                 format!("named medium \"{name}\" redefined (first at {})", first.loc),
             ));
         }
-        let id = if class == "homogeneous" {
-            let m = self.homogeneous_medium(name, &params, loc)?;
-            if self.media.len() >= u16::MAX as usize - 1 {
-                return Err(SceneError::at(
-                    loc,
-                    "too many media (prism's limit is 65534)",
-                ));
-            }
-            self.media.push(medium::Medium::Homogeneous(m));
-            Some(MediumId(self.media.len() as u16))
+        let world_from_medium = self.static_ctm("a medium", loc);
+        let m = if class == "homogeneous" {
+            medium::Medium::Homogeneous(self.homogeneous_medium(name, &params, loc)?)
         } else {
-            None
+            self.grid_medium(&class, name, &params, world_from_medium.clone(), loc)?
         };
+        if self.media.len() >= u16::MAX as usize - 1 {
+            return Err(SceneError::at(
+                loc,
+                "too many media (prism's limit is 65534)",
+            ));
+        }
+        self.media.push(m);
+        let id = Some(MediumId(self.media.len() as u16));
         let medium = NamedMedium {
             class,
             id,
-            world_from_medium: self.static_ctm("a medium", loc),
+            world_from_medium,
             loc: loc.clone(),
         };
         self.named_media.insert(name.to_owned(), medium);
@@ -138,7 +139,11 @@ impl Builder {
     }
 
     /// `"string phase"` (prism extension: `hg`, `isotropic`, `rayleigh`) and `"float g"`.
-    fn phase_function(&mut self, params: &ParamSet, loc: &Loc) -> SceneResult<PhaseFunction> {
+    pub(super) fn phase_function(
+        &mut self,
+        params: &ParamSet,
+        loc: &Loc,
+    ) -> SceneResult<PhaseFunction> {
         let kind = params.get_one_string("phase", "hg")?;
         let g = params.get_one_float("g", 0.0)?;
         let at = |n: &str| params.loc_of(n).unwrap_or_else(|| loc.clone());

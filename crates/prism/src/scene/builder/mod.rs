@@ -30,6 +30,7 @@ use media::{MediumInterface, NamedMedium};
 use transforms::TransformSet;
 
 mod camera;
+mod grid_media;
 mod instance;
 mod light;
 mod material;

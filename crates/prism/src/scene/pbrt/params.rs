@@ -267,7 +267,8 @@ impl Param {
     fn check_counts(&self) -> SceneResult<()> {
         let n = self.numbers.len();
         match self.ty {
-            ParamType::Rgb if n != 3 => Err(self.error(format_args!(
+            // A multiple of 3 is an array (rgbgrid's voxels); single values check n = 3.
+            ParamType::Rgb if n == 0 || !n.is_multiple_of(3) => Err(self.error(format_args!(
                 "of type rgb needs exactly 3 values, found {n}"
             ))),
             ParamType::Blackbody if n != 1 => Err(self.error(format_args!(
@@ -574,6 +575,11 @@ impl ParamSet {
     /// All values of a `point3` parameter (empty if absent).
     pub fn get_point3s(&self, name: &str) -> SceneResult<Vec<[f32; 3]>> {
         self.tuples::<3>(name, ParamType::Point3)
+    }
+
+    /// All triples of an `rgb` parameter (empty if absent): rgbgrid's voxel arrays.
+    pub fn get_rgbs(&self, name: &str) -> SceneResult<Vec<[f32; 3]>> {
+        self.tuples::<3>(name, ParamType::Rgb)
     }
 
     /// All values of a `normal3` parameter (empty if absent).
