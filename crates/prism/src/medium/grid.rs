@@ -381,3 +381,64 @@ mod tests {
         assert!(b[1] < b[2] && b[2] < b[3]);
     }
 }
+
+#[cfg(test)]
+mod random_grid_tests {
+    use super::*;
+    use crate::sampling::rng::SplitMix64;
+
+    #[test]
+    fn majorants_bound_a_random_grid_along_random_rays() {
+        let mut rng = SplitMix64::new(3);
+        let res = IVec3::new(20, 24, 18);
+        let n = (res.x * res.y * res.z) as usize;
+        let values: Vec<f32> = (0..n)
+            .map(|_| {
+                let u = rng.uniform();
+                if u < 0.7 {
+                    0.0
+                } else {
+                    u * 3.0
+                }
+            })
+            .collect();
+        let bounds = Bounds3 {
+            min: Vec3::new(-0.45, -0.99, -0.45),
+            max: Vec3::new(0.45, 0.6, 0.45),
+        };
+        let m = DensityMedium::new(DensityMediumDesc {
+            world_from_medium: Transform::default(),
+            density: Density::Grid(grid_density(values, res, bounds).unwrap()),
+            sigma_a: Spectrum::Constant(1.0),
+            sigma_s: Spectrum::Constant(2.0),
+            sigma_scale: 1.0,
+            emission: Emission::None,
+            le_scale: EmissionScale::Constant(1.0),
+            phase: PhaseFunction::Isotropic,
+        });
+        let lambda = SampledWavelengths::sample_visible(0.4);
+        for _ in 0..300 {
+            let o = Vec3::new(
+                rng.uniform() * 3.0 - 1.5,
+                rng.uniform() * 3.0 - 1.5,
+                rng.uniform() * 3.0 - 1.5,
+            );
+            let target = bounds.min
+                + (bounds.max - bounds.min)
+                    * Vec3::new(rng.uniform(), rng.uniform(), rng.uniform());
+            let d = (target - o).normalize();
+            for s in m.majorants(o, d, 10.0, &lambda) {
+                for k in 0..=20 {
+                    let t = s.t_min + (s.t_max - s.t_min) * k as f32 / 20.0;
+                    let p = m.properties(o + t * d, &lambda);
+                    let st = (p.sigma_a + p.sigma_s)[0];
+                    assert!(
+                        st <= s.sigma_maj[0] * (1.0 + 1e-4) + 1e-6,
+                        "t {t}: {st} > {:?}",
+                        s
+                    );
+                }
+            }
+        }
+    }
+}
