@@ -36,6 +36,7 @@ pub mod cloud;
 pub mod grid;
 pub mod majorant;
 pub mod nanovdb;
+pub mod vdb;
 
 use glam::Vec3;
 
@@ -47,6 +48,7 @@ pub use majorant::{
     intersect_bounds, DdaMajorantIterator, MajorantGrid, MajorantSegment, DEFAULT_MAJORANT_RES,
 };
 pub use nanovdb::{NanoVdbError, NanoVdbFile, NanoVdbGrid};
+pub use vdb::{VdbError, VdbFile};
 
 /// A scalar density over a medium's space that can bound itself over boxes.
 pub trait DensityField: Send + Sync {

@@ -12,7 +12,7 @@
 //! pbrt-v4's `nanovdb` medium reads the grid named "density" (and optionally
 //! "temperature") with [`NanoVdbFile::float_grid`].
 
-mod blosc;
+pub(crate) mod blosc;
 mod tree;
 #[cfg(test)]
 pub(crate) mod writer;
@@ -23,6 +23,7 @@ use std::path::Path;
 use glam::{DVec3, IVec3};
 
 pub use tree::NanoVdbGrid;
+pub(crate) use tree::{Slot, TreeParts};
 
 /// Why a NanoVDB file could not be read; every variant names the file.
 #[derive(Debug, thiserror::Error)]
@@ -184,6 +185,33 @@ pub struct GridInfo {
     /// Where the (possibly compressed) buffer starts in the file, and its length.
     stored_at: usize,
     stored_len: usize,
+}
+
+impl GridInfo {
+    /// Metadata for a float grid that came from another format (OpenVDB).
+    pub(crate) fn external(
+        name: String,
+        grid_class: GridClass,
+        index_bbox: (IVec3, IVec3),
+        world_bbox: (DVec3, DVec3),
+        voxel_size: DVec3,
+        voxel_count: u64,
+    ) -> Self {
+        Self {
+            name,
+            grid_type: GridType::FLOAT,
+            grid_class,
+            world_bbox,
+            index_bbox,
+            voxel_size,
+            voxel_count,
+            version: Version(0),
+            codec: Codec::None,
+            grid_size: 0,
+            stored_at: 0,
+            stored_len: 0,
+        }
+    }
 }
 
 /// A NanoVDB file held in memory with its grid metadata parsed.

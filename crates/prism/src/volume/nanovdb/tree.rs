@@ -29,7 +29,7 @@ const LEAF_TABLE: usize = 96;
 
 /// A table entry of an internal node or root tile.
 #[derive(Clone, Copy, Debug, PartialEq)]
-enum Slot {
+pub(crate) enum Slot {
     Tile(f32),
     Child(u32),
 }
@@ -58,6 +58,51 @@ pub struct NanoVdbGrid {
     world_from_index: (Mat3, Vec3),
     index_from_world: Mat3,
     world_bounds: Bounds3,
+}
+
+/// A 5-4-3 tree decoded by another reader (OpenVDB's `.vdb`), in this module's form.
+pub(crate) struct TreeParts {
+    pub background: f32,
+    /// Root entries by the origin of their 4096^3 region.
+    pub root: Vec<(IVec3, Slot)>,
+    pub uppers: Vec<Box<[Slot]>>,
+    pub lowers: Vec<Box<[Slot]>>,
+    pub leaves: Vec<Box<[f32; 512]>>,
+}
+
+impl NanoVdbGrid {
+    /// A grid from parts decoded elsewhere and its index-to-world map (`M * ijk + t`).
+    pub(crate) fn from_parts(
+        info: GridInfo,
+        parts: TreeParts,
+        world_from_index: (Mat3, Vec3),
+    ) -> Result<Self, String> {
+        let det = world_from_index.0.determinant();
+        if !(det.is_finite() && det.abs() > 1e-30) {
+            return Err(format!("singular index-to-world map (determinant {det})"));
+        }
+        let mut root: Vec<(u64, Slot)> =
+            parts.root.iter().map(|&(o, s)| (root_key(o), s)).collect();
+        root.sort_by_key(|t| t.0);
+        if root.windows(2).any(|w| w[0].0 == w[1].0) {
+            return Err("two root entries cover the same region".into());
+        }
+        let (lo, hi) = info.world_bbox;
+        Ok(Self {
+            world_bounds: Bounds3 {
+                min: lo.as_vec3(),
+                max: hi.as_vec3(),
+            },
+            info,
+            background: parts.background,
+            root,
+            uppers: parts.uppers,
+            lowers: parts.lowers,
+            leaves: parts.leaves,
+            index_from_world: world_from_index.0.inverse(),
+            world_from_index,
+        })
+    }
 }
 
 /// The root key of the 4096^3 region holding `c` (NanoVDB's 64-bit `CoordToKey`).
