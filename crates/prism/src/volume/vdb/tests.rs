@@ -355,14 +355,17 @@ fn float_grids_in_every_compression() {
         s.compression = compression;
         s.background = 0.5;
         s.inactive.insert((1, 1, 20), 0.5); // the background: no metadata needed
-        s.inactive.insert((40, 3, 3), -0.5); // minus the background
-        s.inactive.insert((41, 3, 3), 2.0); // two distinct inactive values in one leaf
-        s.inactive.insert((42, 3, 3), 7.0);
-        // A leaf whose inactive voxels all hold minus the background (level-set style).
+        // Two distinct inactive values in one leaf (background and 2.0): a selection mask.
+        s.inactive.insert((41, 3, 3), 2.0);
+        s.inactive.insert((42, 3, 5), 2.0);
+        s.voxels.insert((40, 3, 3), 1.5);
+        // Leaves whose inactive voxels all hold minus the background, or one other value.
         s.voxels.insert((200, 200, 200), 3.0);
+        s.voxels.insert((200, 208, 200), 3.0);
         for n in 1..512 {
-            s.inactive
-                .insert((200 + (n >> 6), 200 + ((n >> 3) & 7), 200 + (n & 7)), -0.5);
+            let (x, y, z) = (n >> 6, (n >> 3) & 7, n & 7);
+            s.inactive.insert((200 + x, 200 + y, 200 + z), -0.5);
+            s.inactive.insert((200 + x, 208 + y, 200 + z), 4.0);
         }
         s.lower_tiles.push((IVec3::new(800, 16, 8), 6.0));
         s.root_tiles.push((IVec3::new(-8192, 0, 0), 9.0, true));
@@ -385,6 +388,7 @@ fn float_grids_in_every_compression() {
             );
         }
         assert_eq!(g.value(IVec3::new(43, 3, 3)), 0.5);
+        assert_eq!(g.value(IVec3::new(207, 215, 207)), 4.0);
         assert_eq!(g.value(IVec3::new(805, 20, 15)), 6.0);
         assert_eq!(g.value(IVec3::new(-8000, 100, 4000)), 9.0);
         assert_eq!(g.value(IVec3::new(100_000, 0, 0)), 0.5);
