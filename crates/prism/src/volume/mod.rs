@@ -1,5 +1,5 @@
 //! Volume data for heterogeneous media: dense grids, majorant grids and their DDA,
-//! pbrt-v4's procedural cloud, and NanoVDB files.
+//! pbrt-v4's procedural cloud, and NanoVDB and OpenVDB files.
 //!
 //! This module holds data, not media: the media in `crate::medium` own the scattering
 //! coefficients, phase functions and transforms, and ask this layer for densities and
@@ -20,6 +20,8 @@
 //! - [`nanovdb::NanoVdbFile`]: `open(path)`, `grids()` (metadata), and
 //!   `float_grid("density")` for a [`NanoVdbGrid`] (world bounds, index/world maps,
 //!   `value(ijk)`, `sample_index`, `sample_world`).
+//! - [`vdb::VdbFile`]: the same for OpenVDB `.vdb` float grids, decoded into a
+//!   [`NanoVdbGrid`] so media handle both formats with one type.
 //!
 //! A typical grid medium:
 //! ```ignore

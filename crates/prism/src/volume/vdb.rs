@@ -473,10 +473,13 @@ impl GridReader<'_> {
             return Err(Problem::Corrupt(format!("node compression metadata {m}")));
         }
         let bg = self.background;
-        let mut inactive0 = if m == meta::NO_MASK_OR_INACTIVE_VALS {
-            bg
-        } else {
-            -bg
+        // Inactive values are the background, or minus it (level-set outsides), unless
+        // given explicitly; MASK_AND_NO_INACTIVE_VALS selects between -bg and bg.
+        #[allow(clippy::match_same_arms)]
+        let mut inactive0 = match m {
+            meta::NO_MASK_OR_INACTIVE_VALS => bg,
+            meta::NO_MASK_AND_MINUS_BG => -bg,
+            _ => -bg,
         };
         let mut inactive1 = bg;
         if matches!(

@@ -627,4 +627,4 @@ fn decode_buffer(bytes: &[u8], info: &GridInfo) -> Result<Vec<u8>, Problem> {
 }
 
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;

@@ -525,3 +525,50 @@ fn lookup_speed() {
         segs as f64 / 1e5
     );
 }
+
+/// The linear field of the committed fixtures `tests/fixtures/volume/linear.*`.
+pub(crate) fn fixture_field(p: Vec3) -> f32 {
+    1.0 + 0.5 * p.x + 0.25 * p.y - 0.125 * p.z
+}
+
+/// A 16^3 block of [`fixture_field`] at index 0..16, voxel size 0.1, translated by
+/// (1, 2, 3), plus a 4^3 "temperature" grid of 1500.
+pub(crate) fn fixture_voxels() -> BTreeMap<(i32, i32, i32), f32> {
+    let mut v = BTreeMap::new();
+    for x in 0..16 {
+        for y in 0..16 {
+            for z in 0..16 {
+                v.insert(
+                    (x, y, z),
+                    fixture_field(Vec3::new(x as f32, y as f32, z as f32)),
+                );
+            }
+        }
+    }
+    v
+}
+
+#[test]
+#[ignore = "writes tests/fixtures/volume/linear.nvdb; run once with --ignored"]
+fn write_nanovdb_fixture() {
+    let mut d = GridSpec::new("density", GridType::FLOAT);
+    d.voxels = fixture_voxels();
+    d.voxel_size = 0.1;
+    d.translation = Vec3::new(1.0, 2.0, 3.0);
+    let mut t = GridSpec::new("temperature", GridType::FP16);
+    for x in 0..4 {
+        for y in 0..4 {
+            for z in 0..4 {
+                t.voxels.insert((x, y, z), 1500.0);
+            }
+        }
+    }
+    t.voxel_size = 0.1;
+    t.translation = d.translation;
+    let bytes = file_of(&[&d, &t], Codec::Zip);
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/fixtures/volume/linear.nvdb"
+    );
+    std::fs::write(path, bytes).unwrap();
+}

@@ -355,7 +355,7 @@ fn float_grids_in_every_compression() {
         s.compression = compression;
         s.background = 0.5;
         s.inactive.insert((1, 1, 20), 0.5); // the background: no metadata needed
-        // Two distinct inactive values in one leaf (background and 2.0): a selection mask.
+                                            // Two distinct inactive values in one leaf (background and 2.0): a selection mask.
         s.inactive.insert((41, 3, 3), 2.0);
         s.inactive.insert((42, 3, 5), 2.0);
         s.voxels.insert((40, 3, 3), 1.5);
@@ -534,4 +534,20 @@ fn unsupported_and_broken_files() {
             }
         }
     }
+}
+
+#[test]
+#[ignore = "writes tests/fixtures/volume/linear.vdb; run once with --ignored"]
+fn write_vdb_fixture() {
+    let mut d = Spec::new("density");
+    d.voxels = crate::volume::nanovdb::tests::fixture_voxels();
+    d.compression = COMPRESS_BLOSC | COMPRESS_ACTIVE_MASK;
+    d.scale = 0.1;
+    d.translation = DVec3::new(1.0, 2.0, 3.0);
+    let bytes = file(&[&d]);
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/fixtures/volume/linear.vdb"
+    );
+    std::fs::write(path, bytes).unwrap();
 }
