@@ -92,7 +92,7 @@ impl<T: GridValue> SampledGrid<T> {
         let s = p * self.res.as_vec3() - Vec3::splat(0.5);
         let f = s.floor();
         // Points far outside (or NaN) would overflow the integer conversion.
-        if !(f.abs().max_element() < 1.0e9) {
+        if !(f.is_finite() && f.abs().max_element() < 1.0e9) {
             return T::default();
         }
         let pi = f.as_ivec3();
@@ -113,7 +113,8 @@ impl<T: GridValue> SampledGrid<T> {
         let res = self.res.as_vec3();
         let lo = (bounds.min * res - Vec3::splat(0.5)).floor();
         let hi = (bounds.max * res - Vec3::splat(0.5)).floor() + Vec3::ONE;
-        if !(lo.abs().max_element() < 1.0e9 && hi.abs().max_element() < 1.0e9) {
+        let ok = |v: Vec3| v.is_finite() && v.abs().max_element() < 1.0e9;
+        if !(ok(lo) && ok(hi)) {
             return self.values.iter().map(|&v| key(v)).fold(f32::MIN, f32::max);
         }
         let lo = lo.as_ivec3().max(IVec3::ZERO).min(self.res - 1);

@@ -174,7 +174,7 @@ impl<'a> DdaMajorantIterator<'a> {
     /// has already clipped to the grid's bounds (see [`intersect_bounds`]).
     pub fn new(grid: &'a MajorantGrid, o: Vec3, d: Vec3, t_min: f32, t_max: f32) -> Self {
         let mut it = Self::empty(grid);
-        if !(t_min < t_max) || !o.is_finite() || !d.is_finite() {
+        if t_min.is_nan() || t_max.is_nan() || t_min >= t_max || !o.is_finite() || !d.is_finite() {
             return it;
         }
         let diag = grid.bounds.max - grid.bounds.min;
@@ -217,7 +217,7 @@ impl Iterator for DdaMajorantIterator<'_> {
     type Item = MajorantSegment;
 
     fn next(&mut self) -> Option<MajorantSegment> {
-        if !(self.t_min < self.t_max) {
+        if self.t_min.is_nan() || self.t_max.is_nan() || self.t_min >= self.t_max {
             return None;
         }
         let n = &self.next_crossing_t;

@@ -458,7 +458,7 @@ struct GridReader<'a> {
     background: f32,
     uppers: Vec<Box<[Slot]>>,
     lowers: Vec<Box<[Slot]>>,
-    leaves: Vec<Box<[f32; 512]>>,
+    leaves: Vec<[f32; 512]>,
     /// Leaves in topology order with their value masks, filled by the buffers.
     leaf_masks: Vec<[u8; 64]>,
     leaf_origins: Vec<IVec3>,
@@ -547,7 +547,7 @@ impl GridReader<'_> {
         let values = self.compressed_values(n, &value_mask)?;
         let child_size = if log2 == 5 { 128 } else { 8 };
         let mut slots: Vec<Slot> = values.iter().map(|&v| Slot::Tile(v)).collect();
-        for i in 0..n {
+        for (i, slot) in slots.iter_mut().enumerate() {
             let dim = 1usize << log2;
             let local = IVec3::new(
                 (i / (dim * dim)) as i32,
@@ -556,7 +556,7 @@ impl GridReader<'_> {
             );
             let o = origin + local * child_size;
             if bit(&child_mask, i) {
-                slots[i] = Slot::Child(if log2 == 5 {
+                *slot = Slot::Child(if log2 == 5 {
                     self.internal(o, 4)?
                 } else {
                     self.leaf_topology(o)?
@@ -578,7 +578,7 @@ impl GridReader<'_> {
         let mask: [u8; 64] = self.c.take(64)?.try_into().unwrap();
         self.leaf_masks.push(mask);
         self.leaf_origins.push(origin);
-        self.leaves.push(Box::new([self.background; 512]));
+        self.leaves.push([self.background; 512]);
         Ok(self.leaves.len() as u32 - 1)
     }
 }

@@ -54,7 +54,7 @@ pub struct NanoVdbGrid {
     root: Vec<(u64, Slot)>,
     uppers: Vec<Box<[Slot]>>,
     lowers: Vec<Box<[Slot]>>,
-    leaves: Vec<Box<[f32; 512]>>,
+    leaves: Vec<[f32; 512]>,
     world_from_index: (Mat3, Vec3),
     index_from_world: Mat3,
     world_bounds: Bounds3,
@@ -67,7 +67,7 @@ pub(crate) struct TreeParts {
     pub root: Vec<(IVec3, Slot)>,
     pub uppers: Vec<Box<[Slot]>>,
     pub lowers: Vec<Box<[Slot]>>,
-    pub leaves: Vec<Box<[f32; 512]>>,
+    pub leaves: Vec<[f32; 512]>,
 }
 
 impl NanoVdbGrid {
@@ -172,7 +172,7 @@ struct Decoder<'a> {
     value_size: usize,
     uppers: Vec<Box<[Slot]>>,
     lowers: Vec<Box<[Slot]>>,
-    leaves: Vec<Box<[f32; 512]>>,
+    leaves: Vec<[f32; 512]>,
     seen_upper: HashMap<usize, u32>,
     seen_lower: HashMap<usize, u32>,
     seen_leaf: HashMap<usize, u32>,
@@ -286,7 +286,7 @@ impl Decoder<'_> {
             .g
             .slice(off + LEAF_TABLE, table_bytes)
             .map_err(|e| format!("leaf node: {e}"))?;
-        let mut values = Box::new([0f32; 512]);
+        let mut values = [0f32; 512];
         match self.codec {
             LeafCodec::Float => {
                 for (v, b) in values.iter_mut().zip(t.chunks_exact(4)) {
@@ -502,7 +502,7 @@ impl NanoVdbGrid {
     #[inline]
     pub fn sample_index(&self, p: Vec3) -> f32 {
         let f = p.floor();
-        if !(f.abs().max_element() < 2.0e9) {
+        if !in_range(f, 2.0e9) {
             return self.background;
         }
         let c = f.as_ivec3();
@@ -606,11 +606,17 @@ impl NanoVdbGrid {
             hi = hi.max(q);
         }
         let lim = 2.0e9;
-        if !(lo.abs().max_element() < lim && hi.abs().max_element() < lim) {
+        if !(in_range(lo, lim) && in_range(hi, lim)) {
             return self.max_in_index_box(IVec3::splat(i32::MIN / 2), IVec3::splat(i32::MAX / 2));
         }
         self.max_in_index_box(lo.floor().as_ivec3(), hi.floor().as_ivec3() + IVec3::ONE)
     }
+}
+
+/// Whether every component of `v` is finite and below `lim` in magnitude.
+#[inline]
+fn in_range(v: Vec3, lim: f32) -> bool {
+    v.is_finite() && v.abs().max_element() < lim
 }
 
 /// Table index of the upper child with local cell `n` (in units of 128 voxels).

@@ -140,6 +140,9 @@ fn compressed(out: &mut Vec<u8>, spec: &Spec, vals: &[f32], mask: &[u8]) {
     data(out, spec, &active);
 }
 
+/// A voxel of the writer: coordinate, value, active.
+type Voxel = (IVec3, f32, bool);
+
 fn key(c: IVec3, bits: i32) -> (i32, i32, i32) {
     let m = c & IVec3::splat(!((1 << bits) - 1));
     (m.x, m.y, m.z)
@@ -175,7 +178,7 @@ fn grid(spec: &Spec) -> Vec<u8> {
         .map(|(&k, &v)| (k, (v, false)))
         .chain(spec.voxels.iter().map(|(&k, &v)| (k, (v, true))))
         .collect();
-    let mut leaves: BTreeMap<(i32, i32, i32), Vec<(IVec3, f32, bool)>> = BTreeMap::new();
+    let mut leaves: BTreeMap<(i32, i32, i32), Vec<Voxel>> = BTreeMap::new();
     for (&(x, y, z), &(v, a)) in &all {
         let c = IVec3::new(x, y, z);
         leaves.entry(key(c, 3)).or_default().push((c, v, a));
