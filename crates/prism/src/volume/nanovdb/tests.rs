@@ -572,3 +572,34 @@ fn write_nanovdb_fixture() {
     );
     std::fs::write(path, bytes).unwrap();
 }
+
+#[test]
+#[ignore = "long fuzz run: cargo test --release -p prism --lib fuzz_long -- --ignored"]
+fn fuzz_long() {
+    let mut spec = sparse_spec("density", GridType::FPN);
+    spec.voxels = spec.voxels.into_iter().take(40).collect::<BTreeMap<_, _>>();
+    spec.tiles.push((1, IVec3::new(800, 8, 16), 7.0));
+    let mut r = Lcg(12345);
+    let mut ok = 0;
+    for codec in [Codec::None, Codec::Zip, Codec::Blosc] {
+        let good = file_of(&[&spec], codec);
+        for _ in 0..6000 {
+            let mut bad = good.clone();
+            for _ in 0..1 + r.int(0, 8) {
+                let i = r.int(0, bad.len() as i32) as usize;
+                bad[i] = (r.next() * 256.0) as u8;
+            }
+            if r.next() < 0.2 {
+                bad.truncate(r.int(0, bad.len() as i32) as usize);
+            }
+            if let Ok(f) = NanoVdbFile::from_bytes(bad, "fuzz.nvdb") {
+                if let Ok(g) = f.float_grid("density") {
+                    let _ = g.sample_world(Vec3::new(1.5, 2.5, 3.5));
+                    let _ = g.max_in_world_box(g.world_bounds());
+                    ok += 1;
+                }
+            }
+        }
+    }
+    println!("{ok} of 18000 mutated files still decoded");
+}

@@ -554,3 +554,45 @@ fn write_vdb_fixture() {
     );
     std::fs::write(path, bytes).unwrap();
 }
+
+#[test]
+#[ignore = "long fuzz run: cargo test --release -p prism --lib fuzz_long -- --ignored"]
+fn fuzz_long_vdb() {
+    let mut s = sample_spec("density");
+    s.voxels = s.voxels.into_iter().take(50).collect();
+    s.lower_tiles.push((IVec3::new(800, 16, 8), 6.0));
+    let mut x = 99u64;
+    let mut next = move || {
+        x = x
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        x >> 20
+    };
+    let mut ok = 0;
+    for compression in [
+        0,
+        COMPRESS_ZIP | COMPRESS_ACTIVE_MASK,
+        COMPRESS_BLOSC | COMPRESS_ACTIVE_MASK,
+    ] {
+        s.compression = compression;
+        let good = file(&[&s]);
+        for _ in 0..4000 {
+            let mut bad = good.clone();
+            for _ in 0..1 + next() % 8 {
+                let i = next() as usize % bad.len();
+                bad[i] = next() as u8;
+            }
+            if next() % 5 == 0 {
+                bad.truncate(next() as usize % bad.len());
+            }
+            if let Ok(f) = VdbFile::from_bytes(bad, "fuzz.vdb") {
+                if let Ok(g) = f.float_grid("density") {
+                    let _ = g.max_in_world_box(g.world_bounds());
+                    let _ = g.sample_world(Vec3::new(0.5, 0.5, 0.5));
+                    ok += 1;
+                }
+            }
+        }
+    }
+    println!("{ok} of 12000 mutated files still decoded");
+}
