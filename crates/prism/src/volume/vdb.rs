@@ -683,8 +683,8 @@ fn read_grid(bytes: &[u8], g: &VdbGridInfo) -> Result<NanoVdbGrid, Problem> {
     }
     for &(o, size) in &r.active_tiles {
         lo = lo.min(o);
-        hi = hi.max(o + IVec3::splat(size - 1));
-        count += (size as u64).pow(3);
+        hi = hi.max(o.saturating_add(IVec3::splat(size - 1)));
+        count = count.saturating_add((size as u64).pow(3));
     }
     if lo.x > hi.x {
         (lo, hi) = (IVec3::ZERO, IVec3::ZERO);
@@ -693,12 +693,13 @@ fn read_grid(bytes: &[u8], g: &VdbGridInfo) -> Result<NanoVdbGrid, Problem> {
     let mut wlo = DVec3::splat(f64::INFINITY);
     let mut whi = DVec3::splat(f64::NEG_INFINITY);
     for k in 0..8 {
-        let p = IVec3::new(
-            if k & 1 == 0 { lo.x } else { hi.x + 1 },
-            if k & 2 == 0 { lo.y } else { hi.y + 1 },
-            if k & 4 == 0 { lo.z } else { hi.z + 1 },
+        let (l, h) = (lo.as_vec3(), hi.as_vec3() + Vec3::ONE);
+        let p = Vec3::new(
+            if k & 1 == 0 { l.x } else { h.x },
+            if k & 2 == 0 { l.y } else { h.y },
+            if k & 4 == 0 { l.z } else { h.z },
         );
-        let w = (mat * p.as_vec3() + t).as_dvec3();
+        let w = (mat * p + t).as_dvec3();
         wlo = wlo.min(w);
         whi = whi.max(w);
     }
