@@ -527,9 +527,19 @@ impl NanoVdbGrid {
                 Err(t) => return t,
             }
         } else {
+            // Corners share a leaf unless their axis crosses a leaf boundary: descend
+            // once per distinct leaf (2 or 4 times, 8 only at leaf corners).
+            let cross = (c & 7).cmpeq(IVec3::splat(7));
+            let (cx, cy, cz) = (cross.x as usize, cross.y as usize, cross.z as usize);
+            let mut leaves: [Option<Result<&[f32; 512], f32>>; 8] = [None; 8];
             for (i, v) in v.iter_mut().enumerate() {
-                let o = IVec3::new((i >> 2) as i32 & 1, (i >> 1) as i32 & 1, i as i32 & 1);
-                *v = self.value(c + o);
+                let (dx, dy, dz) = ((i >> 2) & 1, (i >> 1) & 1, i & 1);
+                let p = c + IVec3::new(dx as i32, dy as i32, dz as i32);
+                let slot = ((dx & cx) << 2) | ((dy & cy) << 1) | (dz & cz);
+                *v = match *leaves[slot].get_or_insert_with(|| self.leaf_at(p)) {
+                    Ok(leaf) => leaf[leaf_index(p)],
+                    Err(t) => t,
+                };
             }
         }
         // v is ordered x-major: index (dx << 2) | (dy << 1) | dz.
