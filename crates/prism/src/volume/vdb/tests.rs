@@ -9,6 +9,7 @@ use glam::{IVec3, Vec3};
 
 use super::*;
 use crate::volume::nanovdb::blosc::compress_chunk;
+use crate::volume::nanovdb::GridClass;
 use crate::volume::DensityField;
 
 #[derive(Clone)]
