@@ -525,3 +525,81 @@ fn lookup_speed() {
         segs as f64 / 1e5
     );
 }
+
+/// The linear field of the committed fixtures `tests/fixtures/volume/linear.*`.
+pub(crate) fn fixture_field(p: Vec3) -> f32 {
+    1.0 + 0.5 * p.x + 0.25 * p.y - 0.125 * p.z
+}
+
+/// A 16^3 block of [`fixture_field`] at index 0..16, voxel size 0.1, translated by
+/// (1, 2, 3), plus a 4^3 "temperature" grid of 1500.
+pub(crate) fn fixture_voxels() -> BTreeMap<(i32, i32, i32), f32> {
+    let mut v = BTreeMap::new();
+    for x in 0..16 {
+        for y in 0..16 {
+            for z in 0..16 {
+                v.insert(
+                    (x, y, z),
+                    fixture_field(Vec3::new(x as f32, y as f32, z as f32)),
+                );
+            }
+        }
+    }
+    v
+}
+
+#[test]
+#[ignore = "writes tests/fixtures/volume/linear.nvdb; run once with --ignored"]
+fn write_nanovdb_fixture() {
+    let mut d = GridSpec::new("density", GridType::FLOAT);
+    d.voxels = fixture_voxels();
+    d.voxel_size = 0.1;
+    d.translation = Vec3::new(1.0, 2.0, 3.0);
+    let mut t = GridSpec::new("temperature", GridType::FP16);
+    for x in 0..4 {
+        for y in 0..4 {
+            for z in 0..4 {
+                t.voxels.insert((x, y, z), 1500.0);
+            }
+        }
+    }
+    t.voxel_size = 0.1;
+    t.translation = d.translation;
+    let bytes = file_of(&[&d, &t], Codec::Zip);
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/fixtures/volume/linear.nvdb"
+    );
+    std::fs::write(path, bytes).unwrap();
+}
+
+#[test]
+#[ignore = "long fuzz run: cargo test --release -p prism --lib fuzz_long -- --ignored"]
+fn fuzz_long() {
+    let mut spec = sparse_spec("density", GridType::FPN);
+    spec.voxels = spec.voxels.into_iter().take(40).collect::<BTreeMap<_, _>>();
+    spec.tiles.push((1, IVec3::new(800, 8, 16), 7.0));
+    let mut r = Lcg(12345);
+    let mut ok = 0;
+    for codec in [Codec::None, Codec::Zip, Codec::Blosc] {
+        let good = file_of(&[&spec], codec);
+        for _ in 0..6000 {
+            let mut bad = good.clone();
+            for _ in 0..1 + r.int(0, 8) {
+                let i = r.int(0, bad.len() as i32) as usize;
+                bad[i] = (r.next() * 256.0) as u8;
+            }
+            if r.next() < 0.2 {
+                bad.truncate(r.int(0, bad.len() as i32) as usize);
+            }
+            if let Ok(f) = NanoVdbFile::from_bytes(bad, "fuzz.nvdb") {
+                if let Ok(g) = f.float_grid("density") {
+                    let _ = g.sample_world(Vec3::new(1.5, 2.5, 3.5));
+                    let _ = g.max_in_world_box(g.world_bounds());
+                    ok += 1;
+                }
+            }
+        }
+    }
+    println!("{ok} of 18000 mutated files still decoded");
+}

@@ -29,7 +29,7 @@ const LEAF_TABLE: usize = 96;
 
 /// A table entry of an internal node or root tile.
 #[derive(Clone, Copy, Debug, PartialEq)]
-enum Slot {
+pub(crate) enum Slot {
     Tile(f32),
     Child(u32),
 }
@@ -54,10 +54,55 @@ pub struct NanoVdbGrid {
     root: Vec<(u64, Slot)>,
     uppers: Vec<Box<[Slot]>>,
     lowers: Vec<Box<[Slot]>>,
-    leaves: Vec<Box<[f32; 512]>>,
+    leaves: Vec<[f32; 512]>,
     world_from_index: (Mat3, Vec3),
     index_from_world: Mat3,
     world_bounds: Bounds3,
+}
+
+/// A 5-4-3 tree decoded by another reader (OpenVDB's `.vdb`), in this module's form.
+pub(crate) struct TreeParts {
+    pub background: f32,
+    /// Root entries by the origin of their 4096^3 region.
+    pub root: Vec<(IVec3, Slot)>,
+    pub uppers: Vec<Box<[Slot]>>,
+    pub lowers: Vec<Box<[Slot]>>,
+    pub leaves: Vec<[f32; 512]>,
+}
+
+impl NanoVdbGrid {
+    /// A grid from parts decoded elsewhere and its index-to-world map (`M * ijk + t`).
+    pub(crate) fn from_parts(
+        info: GridInfo,
+        parts: TreeParts,
+        world_from_index: (Mat3, Vec3),
+    ) -> Result<Self, String> {
+        let det = world_from_index.0.determinant();
+        if !(det.is_finite() && det.abs() > 1e-30) {
+            return Err(format!("singular index-to-world map (determinant {det})"));
+        }
+        let mut root: Vec<(u64, Slot)> =
+            parts.root.iter().map(|&(o, s)| (root_key(o), s)).collect();
+        root.sort_by_key(|t| t.0);
+        if root.windows(2).any(|w| w[0].0 == w[1].0) {
+            return Err("two root entries cover the same region".into());
+        }
+        let (lo, hi) = info.world_bbox;
+        Ok(Self {
+            world_bounds: Bounds3 {
+                min: lo.as_vec3(),
+                max: hi.as_vec3(),
+            },
+            info,
+            background: parts.background,
+            root,
+            uppers: parts.uppers,
+            lowers: parts.lowers,
+            leaves: parts.leaves,
+            index_from_world: world_from_index.0.inverse(),
+            world_from_index,
+        })
+    }
 }
 
 /// The root key of the 4096^3 region holding `c` (NanoVDB's 64-bit `CoordToKey`).
@@ -127,7 +172,7 @@ struct Decoder<'a> {
     value_size: usize,
     uppers: Vec<Box<[Slot]>>,
     lowers: Vec<Box<[Slot]>>,
-    leaves: Vec<Box<[f32; 512]>>,
+    leaves: Vec<[f32; 512]>,
     seen_upper: HashMap<usize, u32>,
     seen_lower: HashMap<usize, u32>,
     seen_leaf: HashMap<usize, u32>,
@@ -241,7 +286,7 @@ impl Decoder<'_> {
             .g
             .slice(off + LEAF_TABLE, table_bytes)
             .map_err(|e| format!("leaf node: {e}"))?;
-        let mut values = Box::new([0f32; 512]);
+        let mut values = [0f32; 512];
         match self.codec {
             LeafCodec::Float => {
                 for (v, b) in values.iter_mut().zip(t.chunks_exact(4)) {
@@ -457,7 +502,7 @@ impl NanoVdbGrid {
     #[inline]
     pub fn sample_index(&self, p: Vec3) -> f32 {
         let f = p.floor();
-        if !(f.abs().max_element() < 2.0e9) {
+        if !in_range(f, 2.0e9) {
             return self.background;
         }
         let c = f.as_ivec3();
@@ -482,9 +527,19 @@ impl NanoVdbGrid {
                 Err(t) => return t,
             }
         } else {
+            // Corners share a leaf unless their axis crosses a leaf boundary: descend
+            // once per distinct leaf (2 or 4 times, 8 only at leaf corners).
+            let cross = (c & 7).cmpeq(IVec3::splat(7));
+            let (cx, cy, cz) = (cross.x as usize, cross.y as usize, cross.z as usize);
+            let mut leaves: [Option<Result<&[f32; 512], f32>>; 8] = [None; 8];
             for (i, v) in v.iter_mut().enumerate() {
-                let o = IVec3::new((i >> 2) as i32 & 1, (i >> 1) as i32 & 1, i as i32 & 1);
-                *v = self.value(c + o);
+                let (dx, dy, dz) = ((i >> 2) & 1, (i >> 1) & 1, i & 1);
+                let p = c + IVec3::new(dx as i32, dy as i32, dz as i32);
+                let slot = ((dx & cx) << 2) | ((dy & cy) << 1) | (dz & cz);
+                *v = match *leaves[slot].get_or_insert_with(|| self.leaf_at(p)) {
+                    Ok(leaf) => leaf[leaf_index(p)],
+                    Err(t) => t,
+                };
             }
         }
         // v is ordered x-major: index (dx << 2) | (dy << 1) | dz.
@@ -561,11 +616,17 @@ impl NanoVdbGrid {
             hi = hi.max(q);
         }
         let lim = 2.0e9;
-        if !(lo.abs().max_element() < lim && hi.abs().max_element() < lim) {
+        if !(in_range(lo, lim) && in_range(hi, lim)) {
             return self.max_in_index_box(IVec3::splat(i32::MIN / 2), IVec3::splat(i32::MAX / 2));
         }
         self.max_in_index_box(lo.floor().as_ivec3(), hi.floor().as_ivec3() + IVec3::ONE)
     }
+}
+
+/// Whether every component of `v` is finite and below `lim` in magnitude.
+#[inline]
+fn in_range(v: Vec3, lim: f32) -> bool {
+    v.is_finite() && v.abs().max_element() < lim
 }
 
 /// Table index of the upper child with local cell `n` (in units of 128 voxels).
