@@ -21,6 +21,7 @@ use prism::render::{render, RenderOptions};
 use prism::scene::builder::{load_file, load_str, LoadOptions};
 use prism::scene::{IntegratorKind, Scene};
 use prism::spectrum::color::luminance;
+use prism::spectrum::Spectrum;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
@@ -30,10 +31,15 @@ fn load_scene(src: &str) -> Scene {
         .scene
 }
 
+/// Renders with `seed`, offset by `$MEDIA_SEED` (default 0) to rerun with other seeds.
 fn render_scene(scene: &Scene, seed: u64) -> Film {
+    let offset: u64 = std::env::var("MEDIA_SEED")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(0);
     let opts = RenderOptions {
         spp: scene.settings.spp,
-        seed,
+        seed: seed + offset * 100,
         time_limit: None,
     };
     let (film, stats) = render(scene, &opts, &|_, _| {}, &AtomicBool::new(false));
@@ -108,14 +114,40 @@ fn quad_z(z: f32, s: f32, facing_camera: bool) -> String {
 /// Sigma_a constant over each 100 nm film bucket (400-500, ..., 700-800 nm).
 const SIGMA_BUCKETS: [f32; 4] = [0.1, 0.3, 0.6, 1.0];
 
+/// (wavelength, sigma_a) pairs of a spectrum stepping between the bucket values.
+fn stepped_pairs(v: [f32; 4]) -> Vec<(f32, f32)> {
+    vec![
+        (360.0, v[0]),
+        (499.99, v[0]),
+        (500.0, v[1]),
+        (599.99, v[1]),
+        (600.0, v[2]),
+        (699.99, v[2]),
+        (700.0, v[3]),
+        (830.0, v[3]),
+    ]
+}
+
 fn stepped_spectrum(v: [f32; 4]) -> String {
-    format!(
-        "[ 360 {a} 499.99 {a} 500 {b} 599.99 {b} 600 {c} 699.99 {c} 700 {d} 830 {d} ]",
-        a = v[0],
-        b = v[1],
-        c = v[2],
-        d = v[3]
-    )
+    let pairs: Vec<String> = stepped_pairs(v)
+        .iter()
+        .map(|(l, s)| format!("{l} {s}"))
+        .collect();
+    format!("[ {} ]", pairs.join(" "))
+}
+
+/// The transmittance over thickness `d` averaged over bucket `b` (100 nm from 400 nm) of
+/// the spectrum as prism tabulates it (1 nm samples, so each step is a 1 nm ramp).
+fn bucket_transmittance(b: usize, d: f32) -> f64 {
+    let s = Spectrum::from_pairs(&stepped_pairs(SIGMA_BUCKETS));
+    let n = 100_000;
+    (0..n)
+        .map(|i| {
+            let l = 400.0 + 100.0 * b as f64 + 100.0 * (i as f64 + 0.5) / n as f64;
+            (-(s.eval(l as f32) * d) as f64).exp()
+        })
+        .sum::<f64>()
+        / n as f64
 }
 
 /// Camera -> slab of `medium` between z = 2 and z = 2 + d -> emitter at z = 10.
@@ -153,7 +185,9 @@ fn beer_law_per_wavelength_through_an_absorbing_slab() {
     // see four transmittances. Delta tracking's estimate of T is binary at the hero
     // wavelength (relative standard deviation sqrt((1 - T) / T) <= 1.3 per sample), so
     // 32x32 pixels x 1024 spp give a standard error below 0.1 % per bucket; the
-    // tolerance is 4 of them and at most 0.5 %.
+    // tolerance is 4 of them and at most 0.5 %. The expected value averages exp(-sigma d)
+    // over the bucket (prism tabulates spectra at 1 nm, so each step is a 1 nm ramp, a
+    // 0.1 % effect).
     let d = 1.0;
     let clear = render_scene(&load_scene(&beer_scene("", d, 16)), 1);
     let slab_scene = load_scene(&beer_scene("absorber", d, 1024));
@@ -169,7 +203,7 @@ fn beer_law_per_wavelength_through_an_absorbing_slab() {
             &format!("T at bucket {b} (sigma_a {sigma})"),
             m,
             se,
-            (-(sigma * d) as f64).exp(),
+            bucket_transmittance(b, d),
             0.005,
         );
     }
