@@ -248,7 +248,8 @@ def report(rows, checks, a):
 def main():
     scenes = available_scenes() if os.path.isdir(os.path.join(PEERS, 'scenes')) else []
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument('--scenes', nargs='+', default=['cornell', 'cornell-glass'],
+    p.add_argument('--scenes', nargs='+',
+                   default=[s for s in ('cornell', 'cornell-glass', 'cornell-fog') if s in scenes],
                    choices=scenes or None)
     p.add_argument('--runs', type=int, default=3, help='best of N runs (default 3)')
     p.add_argument('--spp', type=int, default=64)

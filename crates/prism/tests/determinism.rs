@@ -221,3 +221,37 @@ fn crop_window_and_pixel_bounds_render_the_same_pixels_as_the_full_image() {
         }
     }
 }
+
+#[test]
+fn volpath_gives_bit_identical_films_on_one_and_three_threads() {
+    // The cornell box filled with chromatic fog (camera inside it) and an absorbing
+    // glass sphere: delta tracking's and ratio tracking's generators are seeded from
+    // the sampler and the ray, so the image does not depend on the thread count.
+    let src = cornell("Sampler \"independent\" \"integer pixelsamples\" 8")
+        .replace("Integrator \"path\"", "Integrator \"volpath\"")
+        .replace(
+            "Camera \"perspective\"",
+            "MakeNamedMedium \"fog\" \"string type\" \"homogeneous\" \"rgb sigma_a\" [ 0.05 0.1 0.2 ] \
+             \"rgb sigma_s\" [ 0.6 0.4 0.3 ] \"float g\" 0.3\n\
+             MakeNamedMedium \"ink\" \"string type\" \"homogeneous\" \"rgb sigma_a\" [ 2 0.5 0.1 ] \
+             \"rgb sigma_s\" [ 0 0 0 ]\n\
+             MediumInterface \"fog\" \"fog\"\nCamera \"perspective\"",
+        )
+        .replace(
+            "Material \"dielectric\" \"float eta\" 1.5\n",
+            "Material \"dielectric\" \"float eta\" 1.5\n  MediumInterface \"ink\" \"fog\"\n",
+        );
+    let scene = load_str(&src, "fog.pbrt", Path::new("."), LoadOptions::default())
+        .unwrap_or_else(|e| panic!("{e}"))
+        .scene;
+    assert_eq!(
+        scene.settings.integrator,
+        prism::scene::IntegratorKind::VolPath
+    );
+    let (f1, s1) = render_on(&scene, 1);
+    let (f3, s3) = render_on(&scene, 3);
+    assert_lit(&f1, "volpath");
+    assert_eq!(s1.rays, s3.rays, "the same rays are traced");
+    assert_eq!(s1.non_finite, 0);
+    assert!(bits(&f1) == bits(&f3), "1 and 3 threads differ");
+}
