@@ -17,7 +17,7 @@ use crate::material::{Bsdf, BxdfFlags, Material, MaterialEvalContext, TransportM
 use crate::medium::{sample_t_maj, MediumId, PhaseFunction};
 use crate::sampling::rng::{hash, SplitMix64};
 use crate::sampling::Sampler;
-use crate::scene::{Scene, SurfaceInteraction};
+use crate::scene::{Scene, ShadowHit, SurfaceInteraction};
 use crate::spectrum::{SampledSpectrum, SampledWavelengths};
 use glam::Vec3;
 
@@ -72,12 +72,12 @@ pub fn li(
 
     loop {
         rays.camera_or_bounce += 1;
-        let si = scene.intersect(&ray, f32::INFINITY);
+        let hit = scene.intersect_deferred(&ray, f32::INFINITY);
 
         if let Some(m) = scene.medium(medium) {
             let mut scattered = false;
             let mut terminated = false;
-            let t_max = si.as_ref().map_or(f32::INFINITY, |s| s.t);
+            let t_max = hit.as_ref().map_or(f32::INFINITY, |h| h.hit.t);
             let h0 = sampler.get_1d().to_bits() as u64;
             let h1 = sampler.get_1d().to_bits() as u64;
             let mut rng = SplitMix64::new(hash(&[h0, h1]));
@@ -167,7 +167,7 @@ pub fn li(
             }
         }
 
-        let Some(si) = si else {
+        let Some(si) = hit.map(|h| scene.interaction_at(&ray, &h)) else {
             for &i in &scene.infinite_lights {
                 let light = &scene.lights[i as usize];
                 let le = light.le(ray.d, lambda);
@@ -373,12 +373,12 @@ fn sample_ld(
         };
         let t_end = dist * (1.0 - 1e-4);
         rays.shadow += 1;
-        let si = scene.intersect(&ray, t_end);
-        if let Some(s) = &si {
-            if !is_interface(scene, s) {
-                return SampledSpectrum::ZERO;
-            }
-        }
+        let si = match scene.intersect_shadow(&ray, t_end) {
+            ShadowHit::None => None,
+            ShadowHit::Blocked => return SampledSpectrum::ZERO,
+            ShadowHit::Surface(s) if is_interface(scene, &s) => Some(s),
+            ShadowHit::Surface(_) => return SampledSpectrum::ZERO,
+        };
         if let Some(m) = scene.medium(ray_medium) {
             let t_max = si.as_ref().map_or(t_end, |s| s.t);
             let mut rng = SplitMix64::new(hash(&[

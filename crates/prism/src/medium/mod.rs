@@ -159,6 +159,33 @@ impl MediumModel for Medium {
     }
 }
 
+/// exp(-sigma dt) per wavelength: the transmittance of a stretch `dt` (which may be
+/// infinite) of constant extinction `sigma`, with a zero coefficient transmitting fully.
+/// Evaluated in SIMD lanes: 2^n times a degree-6 Taylor polynomial of e^g on
+/// |g| <= ln(2) / 2 (relative error below 2e-7), since the scalar `expf` of each lane
+/// showed up in profiles of foggy scenes.
+#[inline]
+pub fn transmittance(sigma: SampledSpectrum, dt: f32) -> SampledSpectrum {
+    use glam::Vec4;
+    let x = sigma.0 * -dt;
+    // 0 * inf (no extinction over an infinite stretch) transmits everything.
+    let x = Vec4::select(x.is_nan_mask(), Vec4::ZERO, x);
+    let underflow = x.cmplt(Vec4::splat(-87.0));
+    let x = x.max(Vec4::splat(-87.0)).min(Vec4::splat(88.0));
+    let n = (x * std::f32::consts::LOG2_E).round();
+    // Cody-Waite: ln 2 in two parts, so n ln 2 is exact for |n| <= 128.
+    let g = (x - n * 0.693_145_75) - n * 1.428_606_8e-6;
+    let p = Vec4::ONE
+        + g * (Vec4::ONE
+            + g * (Vec4::splat(1.0 / 2.0)
+                + g * (Vec4::splat(1.0 / 6.0)
+                    + g * (Vec4::splat(1.0 / 24.0)
+                        + g * (Vec4::splat(1.0 / 120.0) + g * Vec4::splat(1.0 / 720.0))))));
+    let bits: glam::IVec4 = (n.as_ivec4() + glam::IVec4::splat(127)) << 23i32;
+    let scale = Vec4::from_array(bits.to_array().map(|b| f32::from_bits(b as u32)));
+    SampledSpectrum(Vec4::select(underflow, Vec4::ZERO, p * scale))
+}
+
 /// A tentative collision found by [`sample_t_maj`].
 #[derive(Clone, Copy, Debug)]
 pub struct MajorantCollision {
@@ -197,7 +224,7 @@ pub fn sample_t_maj<M: MediumModel>(
         if sigma0 <= 0.0 {
             // No collisions here (pbrt-v4: the hero wavelength sees none); the other
             // wavelengths' majorant transmittance still accrues.
-            t_maj *= (seg.sigma_maj * -(seg.t_max.min(t_max) - seg.t_min)).exp();
+            t_maj *= transmittance(seg.sigma_maj, seg.t_max.min(t_max) - seg.t_min);
             continue;
         }
         let mut t_min = seg.t_min;
@@ -207,10 +234,10 @@ pub fn sample_t_maj<M: MediumModel>(
             u = rng.uniform();
             let seg_end = seg.t_max.min(t_max);
             if t >= seg_end {
-                t_maj *= (seg.sigma_maj * -(seg_end - t_min)).exp();
+                t_maj *= transmittance(seg.sigma_maj, seg_end - t_min);
                 break;
             }
-            t_maj *= (seg.sigma_maj * -(t - t_min)).exp();
+            t_maj *= transmittance(seg.sigma_maj, t - t_min);
             let p = o + d * t;
             let c = MajorantCollision {
                 p,
@@ -243,6 +270,31 @@ mod tests {
             0.0,
             PhaseFunction::Isotropic,
         ))
+    }
+
+    #[test]
+    fn transmittance_matches_exp_and_handles_the_extremes() {
+        let mut worst = 0.0f64;
+        for i in 0..20_000 {
+            let x = -100.0 * i as f32 / 20_000.0;
+            let t = transmittance(SampledSpectrum::new([1.0, 0.5, 0.25, 2.0]), -x);
+            for (k, s) in [1.0f64, 0.5, 0.25, 2.0].iter().enumerate() {
+                // Against the exact exponential of the f32 product the lanes see.
+                let e = ((x * *s as f32) as f64).exp();
+                if e > 1e-37 {
+                    worst = worst.max((t[k] as f64 - e).abs() / e);
+                } else {
+                    assert!(t[k] as f64 <= 1e-37);
+                }
+            }
+        }
+        assert!(worst < 5e-7, "relative error {worst}");
+        let t = transmittance(SampledSpectrum::new([0.0, 1.0, 0.0, 3.0]), f32::INFINITY);
+        assert_eq!(t.to_array(), [1.0, 0.0, 1.0, 0.0]);
+        assert_eq!(
+            transmittance(SampledSpectrum::splat(2.0), 0.0),
+            SampledSpectrum::ONE
+        );
     }
 
     #[test]

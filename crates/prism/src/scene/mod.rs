@@ -88,6 +88,24 @@ pub struct Scene {
     pub camera_medium: MediumId,
 }
 
+/// A ray's closest hit whose interaction is not computed yet.
+#[derive(Clone, Copy, Debug)]
+pub struct DeferredHit {
+    pub hit: Hit,
+    /// The object instance hit, if not the world's own geometry.
+    instance: Option<u32>,
+}
+
+/// What a shadow ray meets first (`Scene::intersect_shadow`).
+#[derive(Clone, Copy, Debug)]
+pub enum ShadowHit {
+    None,
+    /// An opaque surface (its material is neither an interface nor a mix).
+    Blocked,
+    /// A surface that may only bound media (the caller resolves its material).
+    Surface(SurfaceInteraction),
+}
+
 /// A ray's hit, with what is needed to shade it.
 #[derive(Clone, Copy, Debug)]
 pub struct SurfaceInteraction {
@@ -165,6 +183,61 @@ impl Scene {
             }
         }
         hit.map(|h| self.interaction(ray, &h))
+    }
+
+    /// The closest hit along `ray` without its surface interaction, which
+    /// [`Scene::interaction_at`] computes when it is needed (in a medium the ray usually
+    /// scatters before it gets there).
+    #[inline]
+    pub fn intersect_deferred(&self, ray: &Ray, t_max: f32) -> Option<DeferredHit> {
+        let hit = self.accel.intersect(&self.shapes, ray, t_max);
+        if !self.instances.is_empty() {
+            let t = hit.map_or(t_max, |h| h.t);
+            if let Some((i, h)) = self.instances.intersect(ray, t) {
+                return Some(DeferredHit {
+                    hit: h,
+                    instance: Some(i),
+                });
+            }
+        }
+        hit.map(|h| DeferredHit {
+            hit: h,
+            instance: None,
+        })
+    }
+
+    /// The interaction of a hit of [`Scene::intersect_deferred`] for the same ray.
+    #[inline]
+    pub fn interaction_at(&self, ray: &Ray, h: &DeferredHit) -> SurfaceInteraction {
+        match h.instance {
+            Some(i) => self.instances.interaction(i, ray, &h.hit),
+            None => self.interaction(ray, &h.hit),
+        }
+    }
+
+    /// The closest hit of a shadow ray that may cross surfaces which only bound media:
+    /// `Blocked` by any other surface, without computing its interaction (the common
+    /// case); the interaction only for a possible interface.
+    #[inline]
+    pub fn intersect_shadow(&self, ray: &Ray, t_max: f32) -> ShadowHit {
+        let hit = self.accel.intersect(&self.shapes, ray, t_max);
+        if !self.instances.is_empty() {
+            let t = hit.map_or(t_max, |h| h.t);
+            if let Some((i, h)) = self.instances.intersect(ray, t) {
+                return ShadowHit::Surface(self.instances.interaction(i, ray, &h));
+            }
+        }
+        let Some(h) = hit else {
+            return ShadowHit::None;
+        };
+        let material = match h.shape {
+            ShapeRef::Triangle { mesh, .. } => self.mesh_info[mesh as usize].material,
+            ShapeRef::Analytic(i) => self.analytic_info[i as usize].material,
+        };
+        match self.materials[material as usize] {
+            Material::Interface | Material::Mix(_) => ShadowHit::Surface(self.interaction(ray, &h)),
+            _ => ShadowHit::Blocked,
+        }
     }
 
     #[inline]
