@@ -2,7 +2,8 @@
 //!
 //! The module tree follows the renderer's architecture: spectra and colour
 //! (`spectrum`), sampling (`sampling`), geometry and shapes (`geometry`, `shape`), the
-//! acceleration structure (`accel`), cameras, materials, lights, integrators and the
+//! acceleration structure (`accel`), cameras, materials, participating media
+//! (`medium`), lights, integrators and the
 //! film, the pbrt-v4 scene reader and builder (`scene`), image output (`imageio`), and
 //! the parallel render driver (`render`).
 
