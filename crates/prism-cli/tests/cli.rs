@@ -160,6 +160,24 @@ fn scene_error_exits_2_with_file_line_col_on_stderr() {
 }
 
 #[test]
+fn path_integrator_on_a_scene_with_media_exits_2_naming_both_places() {
+    let dir = TempDir::new("media");
+    dir.write(
+        "fog.pbrt",
+        "Integrator \"path\"\nMakeNamedMedium \"fog\" \"string type\" \"homogeneous\"\n\
+         WorldBegin\nMediumInterface \"fog\" \"\"\nShape \"sphere\"\n",
+    );
+    let o = prism(&dir, &["render", "fog.pbrt", "-o", "out.exr"]);
+    assert_exit(&o, 2);
+    let err = stderr(&o);
+    assert!(
+        err.contains("fog.pbrt:1:1: ") && err.contains("fog.pbrt:5:1") && err.contains("volpath"),
+        "{err}"
+    );
+    assert!(!dir.path("out.exr").exists());
+}
+
+#[test]
 fn missing_scene_file_exits_2() {
     let dir = TempDir::new("missing");
     let o = prism(&dir, &["render", "nothere.pbrt", "-o", "out.exr"]);

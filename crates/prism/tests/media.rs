@@ -390,6 +390,40 @@ fn absorbing_glass_attenuates_by_beer_law_between_fresnel_reflections() {
 }
 
 #[test]
+fn a_point_light_inside_an_absorbing_medium_is_seen_through_it() {
+    // A point light and the camera at the centre of a diffuse unit sphere filled with
+    // sigma_a = 0.4: direct light only (maxdepth 1) crosses the medium twice (light to
+    // wall, wall to camera), so the image is exp(-0.8) times the vacuum one. Each
+    // camera path survives with probability exp(-0.4) (delta tracking) and its shadow
+    // ray with exp(-0.4) (ratio tracking, binary here): relative deviation 1.5 per
+    // sample; 24x24 x 1024 spp give 0.2 %; 4 standard errors, at most 1 %.
+    let scene = |medium: &str| {
+        format!(
+            "MakeNamedMedium \"m\" \"string type\" \"homogeneous\" \
+             \"rgb sigma_a\" [ 0.4 0.4 0.4 ] \"rgb sigma_s\" [ 0 0 0 ]\n{}WorldBegin\n\
+             MediumInterface \"{medium}\" \"\"\n\
+             LightSource \"point\" \"spectrum I\" [ 360 1 830 1 ]\n\
+             Material \"diffuse\" \"spectrum reflectance\" [ 360 0.5 830 0.5 ]\n\
+             Shape \"sphere\" \"float radius\" 1\n",
+            sphere_header(medium, if medium.is_empty() { 256 } else { 1024 }, 1)
+        )
+    };
+    // The vacuum image's noise is the film's wavelength sampling only.
+    let (l0, se0) = mean_se(&pixel_luminance(&render_scene(&load_scene(&scene("")), 1)));
+    let s = load_scene(&scene("m"));
+    assert_eq!(s.settings.integrator, IntegratorKind::VolPath);
+    let (m, se) = mean_se(&pixel_luminance(&render_scene(&s, 2)));
+    let se_ratio = (m / l0) * ((se / m).powi(2) + (se0 / l0).powi(2)).sqrt();
+    assert_ratio(
+        "point light in a medium",
+        m / l0,
+        se_ratio,
+        (-0.8f64).exp(),
+        0.01,
+    );
+}
+
+#[test]
 fn media_errors_name_the_place() {
     let fog = "MakeNamedMedium \"fog\" \"string type\" \"homogeneous\"\n";
     assert_error_at(
