@@ -175,6 +175,19 @@ fn path_integrator_on_a_scene_with_media_exits_2_naming_both_places() {
         "{err}"
     );
     assert!(!dir.path("out.exr").exists());
+    // prism info lists the media.
+    dir.write(
+        "ok.pbrt",
+        "MakeNamedMedium \"fog\" \"string type\" \"homogeneous\"\nMediumInterface \"\" \"fog\"\n\
+         Camera \"perspective\"\nWorldBegin\n",
+    );
+    let o = prism(&dir, &["info", "ok.pbrt"]);
+    assert_exit(&o, 0);
+    let out = stdout(&o);
+    assert!(
+        out.contains("media:      1 Homogeneous; the camera is in one"),
+        "{out}"
+    );
 }
 
 #[test]

@@ -461,6 +461,11 @@ fn media_errors_name_the_place() {
         "\"string preset\"",
         &["preset", "not supported"],
     );
+    assert_error_at(
+        "MakeNamedMedium \"m\" \"string type\" \"homogeneous\" \"spectrum sigma_s\" [ 400 1 700 -1 ]\n",
+        "\"spectrum sigma_s\"",
+        &["non-negative"],
+    );
     // Lenient: an unknown parameter is a warning.
     let l = try_load(
         "MakeNamedMedium \"m\" \"string type\" \"homogeneous\" \"float density\" 3\nWorldBegin\n",

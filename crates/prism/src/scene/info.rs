@@ -110,6 +110,18 @@ pub fn describe(loaded: &Loaded) -> String {
     }
     let _ = writeln!(out, "lights:     {}", list(&counts(&s.lights)));
     let _ = writeln!(out, "materials:  {}", list(&counts(&s.materials)));
+    if !s.media.is_empty() {
+        let _ = writeln!(
+            out,
+            "media:      {}{}",
+            list(&counts(&s.media)),
+            if s.camera_medium.is_vacuum() {
+                ""
+            } else {
+                "; the camera is in one"
+            }
+        );
+    }
     let b = world_bounds(s);
     if b.is_empty() {
         let _ = writeln!(out, "bounds:     empty");

@@ -107,6 +107,17 @@ impl Builder {
         let sigma_s = self
             .spectrum(params, "sigma_s", SpectrumKind::Unbounded)?
             .unwrap_or(Spectrum::Constant(1.0));
+        for (what, sp) in [("sigma_a", &sigma_a), ("sigma_s", &sigma_s)] {
+            // Negative coefficients would make transmittance grow along a ray.
+            let negative = (360..=830).any(|l| !(sp.eval(l as f32) >= 0.0));
+            if negative {
+                let at = params.loc_of(what).unwrap_or_else(|| loc.clone());
+                return Err(SceneError::at(
+                    &at,
+                    format!("\"{what}\" must be non-negative at every wavelength"),
+                ));
+            }
+        }
         let scale = params.get_one_float("scale", 1.0)?;
         let le = self.spectrum(params, "Le", SpectrumKind::Illuminant)?;
         let mut le_scale = params.get_one_float("Lescale", 1.0)?;
