@@ -14,7 +14,7 @@ use super::RayCounter;
 use crate::geometry::ray::offset_ray_origin;
 use crate::geometry::Ray;
 use crate::material::{Bsdf, BxdfFlags, Material, MaterialEvalContext, TransportMode};
-use crate::medium::{sample_t_maj, MediumId, PhaseFunction};
+use crate::medium::{sample_t_maj, MediumId, MediumModel, PhaseFunction};
 use crate::sampling::rng::{hash, SplitMix64};
 use crate::sampling::Sampler;
 use crate::scene::{Scene, ShadowHit, SurfaceInteraction};
@@ -72,16 +72,25 @@ pub fn li(
 
     loop {
         rays.camera_or_bounce += 1;
-        let hit = scene.intersect_deferred(&ray, f32::INFINITY);
-
-        if let Some(m) = scene.medium(medium) {
-            let mut scattered = false;
-            let mut terminated = false;
-            let t_max = hit.as_ref().map_or(f32::INFINITY, |h| h.hit.t);
+        // In a medium the walk's random numbers come first: a homogeneous medium then
+        // tells where the walk ends at the latest, and surfaces beyond do not matter.
+        let walk = scene.medium(medium).map(|m| {
             let h0 = sampler.get_1d().to_bits() as u64;
             let h1 = sampler.get_1d().to_bits() as u64;
-            let mut rng = SplitMix64::new(hash(&[h0, h1]));
             let u = sampler.get_1d();
+            let bound = m.first_collision(u, lambda);
+            (m, SplitMix64::new(hash(&[h0, h1])), u, bound)
+        });
+        let bound = walk.as_ref().map_or(f32::INFINITY, |w| w.3);
+        let hit = scene.intersect_deferred(&ray, bound);
+
+        if let Some((m, mut rng, u, bound)) = walk {
+            let mut scattered = false;
+            let mut terminated = false;
+            // A null collision past the bound (round-off in a homogeneous medium) restarts
+            // the search for surfaces from there.
+            let mut restart_at = None;
+            let t_max = hit.as_ref().map_or(f32::INFINITY, |h| h.hit.t);
             let t_maj = sample_t_maj(m, ray.o, ray.d, t_max, u, &mut rng, lambda, |c, rng| {
                 let mp = &c.props;
                 // Emission along the path (sigma_a Le), weighted as found by delta tracking.
@@ -148,6 +157,10 @@ pub fn li(
                     beta *= c.t_maj * sigma_n / pdf;
                     r_u *= c.t_maj * sigma_n / pdf;
                     r_l *= c.t_maj * c.sigma_maj / pdf;
+                    if c.t >= bound {
+                        restart_at = Some(c.p);
+                        return false;
+                    }
                     !beta.is_zero() && !r_u.is_zero()
                 }
             });
@@ -155,6 +168,10 @@ pub fn li(
                 return l;
             }
             if scattered {
+                continue;
+            }
+            if let Some(p) = restart_at {
+                ray.o = p;
                 continue;
             }
             // Reached the surface (or infinity): the majorant transmittance over the rest.

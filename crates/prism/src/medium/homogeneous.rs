@@ -81,6 +81,17 @@ impl MediumModel for HomogeneousMedium {
     fn is_emissive(&self) -> bool {
         self.le_scale > 0.0 && self.le.max_value() > 0.0
     }
+
+    #[inline]
+    fn first_collision(&self, u: f32, lambda: &SampledWavelengths) -> f32 {
+        // The same arithmetic as sample_t_maj's first step over the one segment.
+        let sigma0 = self.sigma_t(lambda)[0];
+        if sigma0 > 0.0 {
+            0.0 + super::free_flight(u, sigma0)
+        } else {
+            f32::INFINITY
+        }
+    }
 }
 
 #[cfg(test)]

@@ -112,6 +112,16 @@ pub trait MediumModel {
 
     /// True if the medium emits anywhere (the integrator skips `Le` otherwise).
     fn is_emissive(&self) -> bool;
+
+    /// The distance of the first tentative collision `sample_t_maj` draws from `u`, if
+    /// the medium can tell it in advance and every collision there is real (a
+    /// homogeneous medium, whose majorant is its extinction): surfaces beyond it cannot
+    /// matter unless a (rare, round-off) null collision lets the walk go on. Infinity
+    /// if unknown.
+    #[inline]
+    fn first_collision(&self, _u: f32, _lambda: &SampledWavelengths) -> f32 {
+        f32::INFINITY
+    }
 }
 
 /// The media prism renders: a closed set dispatched statically.
@@ -157,6 +167,13 @@ impl MediumModel for Medium {
             Medium::Homogeneous(m) => m.is_emissive(),
         }
     }
+
+    #[inline]
+    fn first_collision(&self, u: f32, lambda: &SampledWavelengths) -> f32 {
+        match self {
+            Medium::Homogeneous(m) => m.first_collision(u, lambda),
+        }
+    }
 }
 
 /// exp(-sigma dt) per wavelength: the transmittance of a stretch `dt` (which may be
@@ -184,6 +201,13 @@ pub fn transmittance(sigma: SampledSpectrum, dt: f32) -> SampledSpectrum {
     let bits: glam::IVec4 = (n.as_ivec4() + glam::IVec4::splat(127)) << 23i32;
     let scale = Vec4::from_array(bits.to_array().map(|b| f32::from_bits(b as u32)));
     SampledSpectrum(Vec4::select(underflow, Vec4::ZERO, p * scale))
+}
+
+/// An exponential free-flight distance of density sigma exp(-sigma t) from `u`
+/// (1 - u keeps the log finite for u in [0, 1)).
+#[inline]
+pub fn free_flight(u: f32, sigma: f32) -> f32 {
+    -(1.0 - u).ln() / sigma
 }
 
 /// A tentative collision found by [`sample_t_maj`].
@@ -229,8 +253,7 @@ pub fn sample_t_maj<M: MediumModel>(
         }
         let mut t_min = seg.t_min;
         loop {
-            // Exponential free flight; 1 - u keeps the log finite for u in [0, 1).
-            let t = t_min - (1.0 - u).ln() / sigma0;
+            let t = t_min + free_flight(u, sigma0);
             u = rng.uniform();
             let seg_end = seg.t_max.min(t_max);
             if t >= seg_end {
