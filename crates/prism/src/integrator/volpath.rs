@@ -50,6 +50,8 @@ enum Scatter<'a> {
 }
 
 /// Radiance arriving along `ray` at the camera, which sits in `scene.camera_medium`.
+/// Never inlined, so the render loop keeps the code layout it has for `path::li`.
+#[inline(never)]
 pub fn li(
     scene: &Scene,
     ray: Ray,
