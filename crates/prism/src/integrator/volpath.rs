@@ -14,10 +14,10 @@ use super::RayCounter;
 use crate::geometry::ray::offset_ray_origin;
 use crate::geometry::Ray;
 use crate::material::{Bsdf, BxdfFlags, Material, MaterialEvalContext, TransportMode};
-use crate::medium::{sample_t_maj, MediumId, PhaseFunction};
+use crate::medium::{sample_t_maj, MediumId, MediumModel, PhaseFunction};
 use crate::sampling::rng::{hash, SplitMix64};
 use crate::sampling::Sampler;
-use crate::scene::{Scene, SurfaceInteraction};
+use crate::scene::{Scene, ShadowHit, SurfaceInteraction};
 use crate::spectrum::{SampledSpectrum, SampledWavelengths};
 use glam::Vec3;
 
@@ -50,6 +50,8 @@ enum Scatter<'a> {
 }
 
 /// Radiance arriving along `ray` at the camera, which sits in `scene.camera_medium`.
+/// Never inlined, so the render loop keeps the code layout it has for `path::li`.
+#[inline(never)]
 pub fn li(
     scene: &Scene,
     ray: Ray,
@@ -72,16 +74,25 @@ pub fn li(
 
     loop {
         rays.camera_or_bounce += 1;
-        let si = scene.intersect(&ray, f32::INFINITY);
-
-        if let Some(m) = scene.medium(medium) {
-            let mut scattered = false;
-            let mut terminated = false;
-            let t_max = si.as_ref().map_or(f32::INFINITY, |s| s.t);
+        // In a medium the walk's random numbers come first: a homogeneous medium then
+        // tells where the walk ends at the latest, and surfaces beyond do not matter.
+        let walk = scene.medium(medium).map(|m| {
             let h0 = sampler.get_1d().to_bits() as u64;
             let h1 = sampler.get_1d().to_bits() as u64;
-            let mut rng = SplitMix64::new(hash(&[h0, h1]));
             let u = sampler.get_1d();
+            let bound = m.first_collision(u, lambda);
+            (m, SplitMix64::new(hash(&[h0, h1])), u, bound)
+        });
+        let bound = walk.as_ref().map_or(f32::INFINITY, |w| w.3);
+        let hit = scene.intersect_deferred(&ray, bound);
+
+        if let Some((m, mut rng, u, bound)) = walk {
+            let mut scattered = false;
+            let mut terminated = false;
+            // A null collision past the bound (round-off in a homogeneous medium) restarts
+            // the search for surfaces from there.
+            let mut restart_at = None;
+            let t_max = hit.as_ref().map_or(f32::INFINITY, |h| h.hit.t);
             let t_maj = sample_t_maj(m, ray.o, ray.d, t_max, u, &mut rng, lambda, |c, rng| {
                 let mp = &c.props;
                 // Emission along the path (sigma_a Le), weighted as found by delta tracking.
@@ -148,6 +159,10 @@ pub fn li(
                     beta *= c.t_maj * sigma_n / pdf;
                     r_u *= c.t_maj * sigma_n / pdf;
                     r_l *= c.t_maj * c.sigma_maj / pdf;
+                    if c.t >= bound {
+                        restart_at = Some(c.p);
+                        return false;
+                    }
                     !beta.is_zero() && !r_u.is_zero()
                 }
             });
@@ -155,6 +170,10 @@ pub fn li(
                 return l;
             }
             if scattered {
+                continue;
+            }
+            if let Some(p) = restart_at {
+                ray.o = p;
                 continue;
             }
             // Reached the surface (or infinity): the majorant transmittance over the rest.
@@ -167,7 +186,7 @@ pub fn li(
             }
         }
 
-        let Some(si) = si else {
+        let Some(si) = hit.map(|h| scene.interaction_at(&ray, &h)) else {
             for &i in &scene.infinite_lights {
                 let light = &scene.lights[i as usize];
                 let le = light.le(ray.d, lambda);
@@ -373,12 +392,12 @@ fn sample_ld(
         };
         let t_end = dist * (1.0 - 1e-4);
         rays.shadow += 1;
-        let si = scene.intersect(&ray, t_end);
-        if let Some(s) = &si {
-            if !is_interface(scene, s) {
-                return SampledSpectrum::ZERO;
-            }
-        }
+        let si = match scene.intersect_shadow(&ray, t_end) {
+            ShadowHit::None => None,
+            ShadowHit::Blocked => return SampledSpectrum::ZERO,
+            ShadowHit::Surface(s) if is_interface(scene, &s) => Some(s),
+            ShadowHit::Surface(_) => return SampledSpectrum::ZERO,
+        };
         if let Some(m) = scene.medium(ray_medium) {
             let t_max = si.as_ref().map_or(t_end, |s| s.t);
             let mut rng = SplitMix64::new(hash(&[
