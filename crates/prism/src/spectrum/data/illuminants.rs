@@ -1,4 +1,5 @@
-//! CIE standard illuminants D65, D50, A and F1-F12, relative spectral power distributions.
+//! CIE standard illuminants D65, A and F1-F12, relative spectral power distributions
+//! (D50: `super::daylight`).
 //!
 //! D65, primary source: CIE standard illuminant D65 as tabulated in CIE 015:2018,
 //! "Colorimetry, 4th Edition" (CIE, Vienna, 2018; also ISO/CIE 11664-2),
@@ -46,31 +47,6 @@ pub static CIE_D65: [(f32, f32); 107] = [
     (800.000000, 59.451900), (805.000000, 55.705399), (810.000000, 51.959000), (815.000000, 54.699799),
     (820.000000, 57.440601), (825.000000, 58.876499), (830.000000, 60.312500),
 ];
-
-/// CIE standard illuminant D50 (correlated colour temperature about 5003 K), relative
-/// spectral power at 5 nm from `D50_LAMBDA_MIN` to 830 nm, normalised to 100 at 560 nm.
-///
-/// Source: CIE 015:2018, Table 5 (D50 as tabulated by the CIE, derived from the daylight
-/// basis S0, S1, S2). Transcribed via pbrt-v4 `spectrum.cpp` (array `CIE_Illum_D5000`,
-/// mmp/pbrt-v4 commit 033e6d99f353a463a8759d30b9ecd0f7fcdf013f); written here with the
-/// CIE table's four decimals (pbrt-v4 prints float round-off, e.g. 16.339001 for 16.339).
-#[rustfmt::skip]
-pub static CIE_D50: [f32; 107] = [
-    0.0192, 1.0366, 2.054, 4.913, 7.772, 11.2557, 14.7395, 16.339, 17.9386, 19.4667,
-    20.9949, 22.46, 23.9251, 25.4339, 26.9427, 25.7018, 24.461, 27.1507, 29.8404, 39.5503,
-    49.664, 53.156, 56.648, 58.446, 60.244, 59.23, 58.216, 66.974, 75.732, 81.998,
-    88.264, 89.93, 91.596, 91.94, 92.284, 94.156, 96.028, 94.312, 92.596, 94.424,
-    96.252, 96.662, 97.072, 97.314, 97.556, 100.006, 102.456, 101.694, 100.932, 101.678,
-    102.424, 101.212, 100.0, 98.0367, 96.0734, 95.6784, 95.2835, 92.5771, 89.8707, 90.7725,
-    91.6744, 91.7395, 91.8047, 90.9648, 90.1249, 87.9983, 85.8717, 86.7153, 87.5589, 86.069,
-    84.5791, 85.1676, 85.7562, 87.1264, 88.4966, 86.77, 85.0434, 79.9947, 74.9461, 76.3846,
-    77.8232, 78.6713, 79.5195, 72.6942, 65.869, 70.1791, 74.4892, 77.2126, 79.936, 73.7974,
-    67.6589, 58.6336, 49.6084, 60.4621, 71.3158, 69.4057, 67.4956, 68.0323, 68.569, 65.9589,
-    63.3488, 59.3336, 55.3185, 58.2286, 61.1387, 62.7121, 64.2855,
-];
-
-/// First wavelength (nm) of `CIE_D50`; samples are 5 nm apart.
-pub const D50_LAMBDA_MIN: f32 = 300.0;
 
 /// CIE standard illuminant A (a Planckian radiator at 2856 K) by its defining formula,
 /// CIE 015:2018 eq. 3.1 (also ISO/CIE 11664-2):

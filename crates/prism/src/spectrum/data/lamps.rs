@@ -1,6 +1,6 @@
-//! Emission-line lamps for prism's own named spectra (`prism-lps`), as line lists with a
-//! line profile, and the bin integration that puts a line narrower than 1 nm into the
-//! 1 nm `DenseSpectrum` table without losing its power.
+//! Emission-line lamps for prism's own named spectra (`prism-lps`, `prism-red-green`), as
+//! line lists with a line profile, and the bin integration that puts a line narrower than
+//! 1 nm into the 1 nm `DenseSpectrum` table without losing its power.
 //!
 //! Low-pressure sodium: the sodium D doublet, D2 (3p ²P₃/₂ → 3s) at 588.995 nm and D1
 //! (3p ²P₁/₂ → 3s) at 589.592 nm, air wavelengths from the NIST Atomic Spectra Database
@@ -39,6 +39,18 @@ pub static SODIUM_D: [Line; 2] = [
 
 /// Full width at half maximum (nm) of each line of `SODIUM_D` (see the module).
 pub const LPS_LINE_FWHM_NM: f64 = 0.5;
+
+/// The two lines of prism's red+green lamp `prism-red-green` (nm): a green line and a red
+/// line whose mixture matches low-pressure sodium's colour (`named::red_green_lines`
+/// solves their power ratio). Any pair of narrow lines whose chord of the spectral locus
+/// passes near 589 nm would do; 555 and 620 nm keep the sRGB mismatch at 6.8e-4 of the
+/// colour's norm with one line clearly green-yellow and the other clearly red (550/630 nm
+/// would miss by 1.3e-3).
+pub const RED_GREEN_NM: [f64; 2] = [555.0, 620.0];
+
+/// Full width at half maximum (nm) of each line of `RED_GREEN_NM`: narrow-band emitters
+/// (filtered discharge lines or lasers would be narrower; the colour does not change).
+pub const RED_GREEN_FWHM_NM: f64 = 1.0;
 
 /// The power of Gaussian lines of the given FWHM that falls in the 1 nm bin centred on
 /// `lambda_nm`: the value a 1 nm table holds there so that its sum keeps each line's

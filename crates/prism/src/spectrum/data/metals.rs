@@ -1,6 +1,7 @@
 //! Measured optical constants (complex index of refraction eta + i k) of
 //! silver, aluminium, gold and copper, as (wavelength in nm, value) pairs, and of
-//! MgO and TiO2 (pbrt-v4 names them `metal-` too) as (wavelength, eta, k) triples.
+//! brass (CuZn), MgO and TiO2 (pbrt-v4 names them `metal-` too) as (wavelength, eta, k)
+//! triples.
 //!
 //! Transcribed via pbrt-v4, `src/pbrt/util/spectrum.cpp` (arrays `Ag_eta`,
 //! `Ag_k`, `Al_eta`, `Al_k`, `Au_eta`, `Au_k`, `Cu_eta`, `Cu_k`; repository
@@ -215,4 +216,36 @@ pub static TIO2: [(f32, f32, f32); 34] = [
     (779.747986, 2.80, 0.0), (799.871033, 2.79, 0.0), (819.974060, 2.79, 0.0),
     (839.973083, 2.78, 0.0), (859.778015, 2.78, 0.0), (879.915039, 2.77, 0.0),
     (899.709961, 2.77, 0.0),
+];
+
+/// Brass (CuZn), (wavelength nm, eta, k) triples at 10 nm over 290-890 nm: pbrt-v4's
+/// `metal-CuZn-eta` and `metal-CuZn-k`.
+///
+/// Transcribed via pbrt-v4 `src/pbrt/util/spectrum.cpp` (arrays `CuZn_eta`, `CuZn_k`, 61
+/// interleaved pairs each, added to pbrt-v4 after commit 033e6d99; read here in
+/// OpenPathGuidingLibrary/pbrt-v4 commit b9af427c58cfffd7687777f6f546d03487421e9c, which
+/// carries mmp/pbrt-v4's file; a0kuma/pbrt-v4 commit 2ea3c568 holds the same digits),
+/// digits as printed there. pbrt-v4 gives no citation for
+/// these arrays and no primary source could be confirmed for this session: the 10 nm
+/// grid and three decimals suggest a resampled handbook or refractiveindex.info table of
+/// alpha-brass (e.g. Querry 1987, "Optical constants of minerals and other materials from
+/// the millimeter to the ultraviolet", CRDEC-CR-88009), which was not checked.
+#[rustfmt::skip]
+pub static CUZN: [(f32, f32, f32); 61] = [
+    (290.0, 1.358, 1.688), (300.0, 1.388, 1.731), (310.0, 1.419, 1.764), (320.0, 1.446, 1.789),
+    (330.0, 1.473, 1.807), (340.0, 1.494, 1.815), (350.0, 1.504, 1.815), (360.0, 1.503, 1.815),
+    (370.0, 1.497, 1.818), (380.0, 1.487, 1.818), (390.0, 1.471, 1.813), (400.0, 1.445, 1.805),
+    (410.0, 1.405, 1.794), (420.0, 1.350, 1.786), (430.0, 1.278, 1.784), (440.0, 1.191, 1.797),
+    (450.0, 1.094, 1.829), (460.0, 0.994, 1.883), (470.0, 0.900, 1.957), (480.0, 0.816, 2.046),
+    (490.0, 0.745, 2.145), (500.0, 0.686, 2.250), (510.0, 0.639, 2.358), (520.0, 0.602, 2.464),
+    (530.0, 0.573, 2.568), (540.0, 0.549, 2.668), (550.0, 0.527, 2.765), (560.0, 0.505, 2.860),
+    (570.0, 0.484, 2.958), (580.0, 0.468, 3.059), (590.0, 0.460, 3.159), (600.0, 0.450, 3.253),
+    (610.0, 0.452, 3.345), (620.0, 0.449, 3.434), (630.0, 0.445, 3.522), (640.0, 0.444, 3.609),
+    (650.0, 0.444, 3.695), (660.0, 0.445, 3.778), (670.0, 0.444, 3.860), (680.0, 0.444, 3.943),
+    (690.0, 0.445, 4.025), (700.0, 0.446, 4.106), (710.0, 0.448, 4.186), (720.0, 0.450, 4.266),
+    (730.0, 0.452, 4.346), (740.0, 0.455, 4.424), (750.0, 0.457, 4.501), (760.0, 0.458, 4.579),
+    (770.0, 0.460, 4.657), (780.0, 0.464, 4.737), (790.0, 0.469, 4.814), (800.0, 0.473, 4.890),
+    (810.0, 0.478, 4.965), (820.0, 0.481, 5.039), (830.0, 0.483, 5.115), (840.0, 0.486, 5.192),
+    (850.0, 0.490, 5.269), (860.0, 0.494, 5.346), (870.0, 0.500, 5.423), (880.0, 0.507, 5.500),
+    (890.0, 0.515, 5.575),
 ];

@@ -3,7 +3,9 @@
 //! primary source and how the values were transcribed.
 
 pub mod cie;
+pub mod daylight;
 pub mod illuminants;
+pub mod lamp_tables;
 pub mod lamps;
 pub mod metals;
 
@@ -78,11 +80,7 @@ mod tests {
     }
 
     #[test]
-    fn d50_a_and_f_series() {
-        // CIE 015:2018 D50 at 300, 560 and 830 nm.
-        assert_eq!(CIE_D50[0], 0.0192);
-        assert_eq!(CIE_D50[52], 100.0);
-        assert_eq!(CIE_D50[106], 64.2855);
+    fn a_and_f_series() {
         // Illuminant A's formula against the CIE table (as printed in pbrt-v4's
         // CIE_Illum_A): 300, 500, 560, 780 nm.
         for (l, v) in [
