@@ -22,12 +22,14 @@ def sf11(lam_nm):
 A = math.radians(60.0)
 N_D = sf11(587.56)
 DEV = 2 * math.asin(N_D * math.sin(A / 2)) - A  # minimum deviation at n_d
-S = 0.16  # side of the prism's triangle (m)
-HGT = 0.22  # prism height (m)
-ZP = 0.9  # distance from the camera to the entrance point
+S = 0.3  # side of the prism's triangle (m)
+HGT = 0.3  # prism height (m)
+ZP = 1.2  # distance from the camera to the entrance point
 D = 2.5  # exit point to slit
 SLIT_W = 0.035  # slit width (m): about 0.8 degrees from the exit face
 SLIT_H = 2.0
+BASE = 0.5  # the prism stands on a dark pedestal this high
+OFF = math.radians(3.5)  # slit direction beyond the deviated ray, to centre the rainbow
 
 
 def rot(p, a):
@@ -52,12 +54,13 @@ def world(p):
 
 verts2 = [world(p) for p in tri]
 ex = world(exit_)
-out = (-math.sin(DEV), math.cos(DEV))  # (x, z) of the deviated ray at n_d
+out = (-math.sin(DEV + OFF), math.cos(DEV + OFF))  # (x, z) towards the slit
 slit = (ex[0] + D * out[0], ex[1] + D * out[1])
 # The slit faces the prism: its lateral direction is perpendicular to `out`.
 lat = (out[1], -out[0])
 
-y0 = HGT / 2
+y0 = BASE + HGT / 2
+cen = (sum(v[0] for v in verts2) / 3, sum(v[1] for v in verts2) / 3)
 lines = []
 w = lines.append
 w("# A white slit lamp seen through a dense-flint prism (Schott N-SF11, pbrt-v4's")
@@ -68,26 +71,41 @@ w("# face along the deviated ray, out of the frame. Each wavelength leaves the p
 w("# own angle (%.1f degrees between 450 and 650 nm), so the exit face shows the slit as a"
   % math.degrees(
       (2 * math.asin(sf11(450) * 0.5) - A) - (2 * math.asin(sf11(650) * 0.5) - A)))
-w("# rainbow; a dim sky outlines the glass. The slit emits D65.")
+w("# rainbow over a dark floor, lit by a dim sky. The slit emits D65.")
 w("# Render: prism render scenes/prism.pbrt -o docs/images/prism.png")
-w('LookAt 0 %.4f 0  0 %.4f 1  0 1 0' % (y0, y0))
-w('Camera "perspective" "float fov" 20')
+w('LookAt 0 %.4f 0  %.4f %.4f %.4f  0 1 0' % (y0 + 0.05, cen[0], y0 - 0.05, cen[1]))
+w('Camera "perspective" "float fov" 24')
 w('Film "rgb" "integer xresolution" 480 "integer yresolution" 320 "string filename" "prism.png"')
 w('Sampler "zsobol" "integer pixelsamples" 1024')
 w('Integrator "path" "integer maxdepth" 8')
 w("WorldBegin")
-w('LightSource "infinite" "rgb L" [ 0.03 0.035 0.05 ]')
+w('LightSource "infinite" "rgb L" [ 0.05 0.06 0.08 ]')
+w("AttributeBegin  # a dark checkered floor, seen bent through the glass")
+w('  Texture "checks" "spectrum" "checkerboard" "float uscale" 24 "float vscale" 24')
+w('    "rgb tex1" [ 0.25 0.25 0.25 ] "rgb tex2" [ 0.04 0.04 0.04 ]')
+w('  Material "diffuse" "texture reflectance" "checks"')
+w('  Shape "trianglemesh" "integer indices" [ 0 1 2 0 2 3 ]')
+w('    "point3 P" [ -3 0 -1  3 0 -1  3 0 5  -3 0 5 ] "point2 uv" [ 0 0  1 0  1 1  0 1 ]')
+w("AttributeEnd")
 w("AttributeBegin  # the prism")
 w('  Material "dielectric" "spectrum eta" "glass-F11"')
 P = []
 for (x, z) in verts2:
-    P.append((x, 0.0, z))
+    P.append((x, BASE, z))
 for (x, z) in verts2:
-    P.append((x, HGT, z))
+    P.append((x, BASE + HGT, z))
 # Two caps and three sides (outward winding does not matter for a dielectric).
 idx = [0, 2, 1, 3, 4, 5, 0, 1, 4, 0, 4, 3, 1, 2, 5, 1, 5, 4, 2, 0, 3, 2, 3, 5]
 w('  Shape "trianglemesh" "integer indices" [ %s ]' % " ".join(map(str, idx)))
 w('    "point3 P" [ %s ]' % "  ".join("%.5f %.5f %.5f" % p for p in P))
+w("AttributeEnd")
+w("AttributeBegin  # the pedestal")
+w('  Material "diffuse" "rgb reflectance" [ 0.03 0.03 0.03 ]')
+w('  Translate %.4f %.4f %.4f' % (cen[0], BASE / 2, cen[1]))
+w('  Shape "trianglemesh" "integer indices" [ 0 1 2 0 2 3  4 5 6 4 6 7  0 1 5 0 5 4  1 2 6 1 6 5  2 3 7 2 7 6  3 0 4 3 4 7 ]')
+r, hb = 0.12, BASE / 2
+box = [(-r, -hb, -r), (r, -hb, -r), (r, -hb, r), (-r, -hb, r), (-r, hb, -r), (r, hb, -r), (r, hb, r), (-r, hb, r)]
+w('    "point3 P" [ %s ]' % "  ".join("%g %g %g" % p for p in box))
 w("AttributeEnd")
 w("AttributeBegin  # the slit, facing the prism")
 w('  AreaLightSource "diffuse" "spectrum L" "stdillum-D65" "float scale" 40 "bool twosided" true')

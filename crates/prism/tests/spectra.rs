@@ -164,3 +164,30 @@ fn inline_pairs_must_increase() {
         &["increase"],
     );
 }
+
+#[test]
+fn light_selection_finds_line_spectra() {
+    // pbrt-v4 estimates a light's power for light selection at the four wavelengths of
+    // one sample, which miss a line lamp (power 0: next-event estimation would never pick
+    // it). prism averages over 256 stratified wavelengths: two point lights of equal
+    // luminance get probabilities in the ratio of their spectra's radiant power (sums of
+    // the 1 nm tables), within 25% for lines 4 nm wide.
+    let src = "WorldBegin\nLightSource \"point\" \"spectrum I\" \"prism-lps\"\n\
+               LightSource \"point\" \"spectrum I\" \"stdillum-D65\"\n\
+               LightSource \"point\" \"spectrum I\" \"prism-red-green\"\n";
+    let scene = common::scene(src);
+    let power = |n: &str| {
+        let s = prism::spectrum::named::named_spectrum(n).unwrap();
+        (360..=830).map(|l| s.eval(l as f32) as f64).sum::<f64>()
+    };
+    let pmf = |i: usize| scene.light_sampler.pmf(i) as f64;
+    let d65 = power("stdillum-D65");
+    for (i, n) in [(0, "prism-lps"), (2, "prism-red-green")] {
+        let want = power(n) / d65;
+        let got = pmf(i) / pmf(1);
+        assert!(
+            (got / want - 1.0).abs() < 0.25,
+            "{n}: pmf ratio to D65 {got}, power ratio {want}"
+        );
+    }
+}

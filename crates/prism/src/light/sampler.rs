@@ -1,9 +1,19 @@
 //! Light selection with probability proportional to emitted power (pbrt-v4
 //! `PowerLightSampler`).
+//!
+//! pbrt-v4 estimates each light's power at the four wavelengths of one sample; a line
+//! spectrum (a sodium lamp's 589 nm doublet fills 4 nm of the 1 nm table) is then
+//! usually missed, its power is 0 and next-event estimation never picks it. prism
+//! averages the estimate over `POWER_WAVELENGTH_SETS` stratified sets (256 wavelengths,
+//! about 1.5 nm apart around 550 nm), which finds such lines; image lights keep pbrt-v4's
+//! single set, as their power already integrates the whole map.
 
 use super::Light;
 use crate::sampling::Distribution1D;
 use crate::spectrum::SampledWavelengths;
+
+/// Sets of four wavelengths a light's power is averaged over.
+const POWER_WAVELENGTH_SETS: usize = 64;
 
 #[derive(Clone, Debug, Default)]
 pub struct PowerLightSampler {
@@ -13,11 +23,26 @@ pub struct PowerLightSampler {
 
 impl PowerLightSampler {
     pub fn new(lights: &[Light]) -> Self {
-        let lambda = SampledWavelengths::sample_visible(0.5);
+        let sets: Vec<SampledWavelengths> = (0..POWER_WAVELENGTH_SETS)
+            .map(|k| {
+                SampledWavelengths::sample_visible(
+                    (k as f32 + 0.5) / (4 * POWER_WAVELENGTH_SETS) as f32,
+                )
+            })
+            .collect();
+        let one = [SampledWavelengths::sample_visible(0.5)];
         let power: Vec<f32> = lights
             .iter()
             .map(|l| {
-                let p = l.phi(&lambda).safe_div(lambda.pdf()).average();
+                let sets: &[SampledWavelengths] = match l {
+                    Light::ImageInfinite(_) => &one,
+                    _ => &sets,
+                };
+                let p = sets
+                    .iter()
+                    .map(|lambda| l.phi(lambda).safe_div(lambda.pdf()).average())
+                    .sum::<f32>()
+                    / sets.len() as f32;
                 if p.is_finite() {
                     p.max(0.0)
                 } else {
