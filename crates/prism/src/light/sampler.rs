@@ -5,7 +5,7 @@
 //! spectrum (a sodium lamp's 589 nm doublet fills 4 nm of the 1 nm table) is then
 //! usually missed, its power is 0 and next-event estimation never picks it. prism
 //! averages the estimate over `POWER_WAVELENGTH_SETS` stratified sets (256 wavelengths,
-//! about 1.5 nm apart around 550 nm), which finds such lines; image lights keep pbrt-v4's
+//! 0.5-0.6 nm apart from 500 to 600 nm), which finds such lines; image lights keep pbrt-v4's
 //! single set, as their power already integrates the whole map.
 
 use super::Light;
