@@ -195,6 +195,7 @@ impl MediumModel for Medium {
     fn first_collision(&self, u: f32, lambda: &SampledWavelengths) -> f32 {
         match self {
             Medium::Homogeneous(m) => m.first_collision(u, lambda),
+            Medium::Density(_) | Medium::Rgb(_) => f32::INFINITY,
         }
     }
 }
