@@ -13,11 +13,12 @@
 use super::RayCounter;
 use crate::geometry::ray::offset_ray_origin;
 use crate::geometry::Ray;
+use crate::light::{Light, LightLiSample, VolumeLight};
 use crate::material::{Bsdf, BxdfFlags, Material, MaterialEvalContext, TransportMode};
-use crate::medium::{sample_t_maj, MediumId, MediumModel, PhaseFunction};
+use crate::medium::{sample_t_maj, Medium, MediumId, MediumModel, PhaseFunction};
 use crate::sampling::rng::{hash, SplitMix64};
 use crate::sampling::Sampler;
-use crate::scene::{Scene, ShadowHit, SurfaceInteraction};
+use crate::scene::{Scene, ShadowHit, SurfaceInteraction, NO_LIGHT};
 use crate::spectrum::{SampledSpectrum, SampledWavelengths};
 use glam::Vec3;
 
@@ -87,6 +88,7 @@ pub fn li(
         let hit = scene.intersect_deferred(&ray, bound);
 
         if let Some((m, mut rng, u, bound)) = walk {
+            let analytic = m.uniform_extinction(lambda).is_some();
             let mut scattered = false;
             let mut terminated = false;
             // A null collision past the bound (round-off in a homogeneous medium) restarts
@@ -95,13 +97,32 @@ pub fn li(
             let t_max = hit.as_ref().map_or(f32::INFINITY, |h| h.hit.t);
             let t_maj = sample_t_maj(m, ray.o, ray.d, t_max, u, &mut rng, lambda, |c, rng| {
                 let mp = &c.props;
-                // Emission along the path (sigma_a Le), weighted as found by delta tracking.
+                // Emission along the path (sigma_a Le), weighted as found by delta tracking,
+                // and against sampling the medium's volume light from the last vertex.
                 if depth < max_depth && !mp.le.is_zero() {
                     let pdf = c.sigma_maj[0] * c.t_maj[0];
                     let betap = beta * c.t_maj / pdf;
                     let r_e = r_u * c.sigma_maj * c.t_maj / pdf;
                     if !r_e.is_zero() {
-                        l += betap * mp.sigma_a * mp.le / r_e.average();
+                        let r_le = if depth == 0 || specular_bounce {
+                            SampledSpectrum::ZERO
+                        } else {
+                            volume_light_pdf(scene, medium, prev.p, c.p).map_or(
+                                SampledSpectrum::ZERO,
+                                |pdf_light| {
+                                    // Light sampling reaches c through ratio tracking (the
+                                    // majorant transmittance) or, in a homogeneous medium,
+                                    // with the transmittance in closed form (no factor).
+                                    let seg = if analytic {
+                                        SampledSpectrum::ONE
+                                    } else {
+                                        c.t_maj
+                                    };
+                                    r_l * seg * (pdf_light / pdf)
+                                },
+                            )
+                        };
+                        l += betap * mp.sigma_a * mp.le / (r_e + r_le).average();
                     }
                 }
                 // Absorption, real or null scattering, by their hero-wavelength shares.
@@ -129,7 +150,16 @@ pub fn li(
                             phase: mp.phase,
                         };
                         l += sample_ld(
-                            scene, &scatter, medium, ray.time, beta, r_u, lambda, sampler, rays,
+                            scene,
+                            &scatter,
+                            medium,
+                            ray.time,
+                            beta,
+                            r_u,
+                            depth < max_depth,
+                            lambda,
+                            sampler,
+                            rays,
                         );
                         let ps = mp.phase.sample_p(wo, sampler.get_2d());
                         if ps.pdf <= 0.0 {
@@ -177,10 +207,16 @@ pub fn li(
                 continue;
             }
             // Reached the surface (or infinity): the majorant transmittance over the rest.
+            // Light sampling crosses a homogeneous medium with its transmittance in closed
+            // form, with no probability of its own (see `sample_ld`).
             let w = t_maj / t_maj[0];
             beta *= w;
             r_u *= w;
-            r_l *= w;
+            if analytic {
+                r_l /= t_maj[0];
+            } else {
+                r_l *= w;
+            }
             if !beta.is_finite() {
                 return l;
             }
@@ -258,7 +294,16 @@ pub fn li(
                 flags,
             };
             l += sample_ld(
-                scene, &scatter, medium, ray.time, beta, r_u, lambda, sampler, rays,
+                scene,
+                &scatter,
+                medium,
+                ray.time,
+                beta,
+                r_u,
+                depth < max_depth,
+                lambda,
+                sampler,
+                rays,
             );
         } else {
             // Keep the sample dimensions aligned whatever the material.
@@ -320,6 +365,7 @@ fn sample_ld(
     time: f32,
     beta: SampledSpectrum,
     r_p: SampledSpectrum,
+    volume_ok: bool,
     lambda: &SampledWavelengths,
     sampler: &mut Sampler,
     rays: &mut RayCounter,
@@ -343,7 +389,17 @@ fn sample_ld(
         return SampledSpectrum::ZERO;
     };
     let light = &scene.lights[li];
-    let Some(ls) = light.sample_li(&scene.shapes, p_ref, u, lambda, true, time) else {
+    let volume = match light {
+        Light::Volume(vl) => Some(vl.as_ref()),
+        _ => None,
+    };
+    let ls = match volume {
+        // Emission beyond the last bounce is not counted by paths either.
+        Some(_) if !volume_ok => return SampledSpectrum::ZERO,
+        Some(vl) => sample_volume_light(scene, vl, p_ref, [u.x, u.y, sampler.get_1d()], lambda),
+        None => light.sample_li(&scene.shapes, p_ref, u, lambda, true, time),
+    };
+    let Some(ls) = ls else {
         return SampledSpectrum::ZERO;
     };
     if ls.l.is_zero() || ls.pdf <= 0.0 {
@@ -368,7 +424,7 @@ fn sample_ld(
     if f_hat.is_zero() {
         return SampledSpectrum::ZERO;
     }
-    let target = if light.is_delta() {
+    let target = if light.is_delta() || volume.is_some() {
         ls.p_light
     } else {
         offset_ray_origin(ls.p_light, ls.n_light, -ls.wi)
@@ -379,6 +435,7 @@ fn sample_ld(
     let mut r_l = SampledSpectrum::ONE;
     let mut r_u = SampledSpectrum::ONE;
     let mut o = o;
+    let mut last_d = ls.wi;
     for _ in 0..MAX_INTERFACE_CROSSINGS {
         let to = target - o;
         let dist = to.length();
@@ -390,6 +447,7 @@ fn sample_ld(
             d: to / dist,
             time,
         };
+        last_d = ray.d;
         let t_end = dist * (1.0 - 1e-4);
         rays.shadow += 1;
         let si = match scene.intersect_shadow(&ray, t_end) {
@@ -400,33 +458,41 @@ fn sample_ld(
         };
         if let Some(m) = scene.medium(ray_medium) {
             let t_max = si.as_ref().map_or(t_end, |s| s.t);
-            let mut rng = SplitMix64::new(hash(&[
-                ray.o.x.to_bits() as u64 | (ray.o.y.to_bits() as u64) << 32,
-                ray.o.z.to_bits() as u64 | (ray.d.x.to_bits() as u64) << 32,
-                ray.d.y.to_bits() as u64 | (ray.d.z.to_bits() as u64) << 32,
-            ]));
-            let u = rng.uniform();
-            let t_maj = sample_t_maj(m, ray.o, ray.d, t_max, u, &mut rng, lambda, |c, rng| {
-                let sigma_n = (c.sigma_maj - c.props.sigma_a - c.props.sigma_s).clamp_zero();
-                let pdf = c.t_maj[0] * c.sigma_maj[0];
-                t_ray *= c.t_maj * sigma_n / pdf;
-                r_l *= c.t_maj * c.sigma_maj / pdf;
-                r_u *= c.t_maj * sigma_n / pdf;
-                // Russian roulette on low transmittance (pbrt-v4's 0.05 / 0.75).
-                let tr = t_ray / (r_l + r_u).average();
-                if tr.max_component() < 0.05 {
-                    if rng.uniform() < 0.75 {
-                        t_ray = SampledSpectrum::ZERO;
-                    } else {
-                        t_ray /= 0.25;
+            if let Some(sigma_t) = m.uniform_extinction(lambda) {
+                // Closed form: the estimate is exact, and the path found by unidirectional
+                // sampling had the probability of crossing it.
+                let tr = crate::medium::transmittance(sigma_t, t_max);
+                t_ray *= tr;
+                r_u *= tr;
+            } else {
+                let mut rng = SplitMix64::new(hash(&[
+                    ray.o.x.to_bits() as u64 | (ray.o.y.to_bits() as u64) << 32,
+                    ray.o.z.to_bits() as u64 | (ray.d.x.to_bits() as u64) << 32,
+                    ray.d.y.to_bits() as u64 | (ray.d.z.to_bits() as u64) << 32,
+                ]));
+                let u = rng.uniform();
+                let t_maj = sample_t_maj(m, ray.o, ray.d, t_max, u, &mut rng, lambda, |c, rng| {
+                    let sigma_n = (c.sigma_maj - c.props.sigma_a - c.props.sigma_s).clamp_zero();
+                    let pdf = c.t_maj[0] * c.sigma_maj[0];
+                    t_ray *= c.t_maj * sigma_n / pdf;
+                    r_l *= c.t_maj * c.sigma_maj / pdf;
+                    r_u *= c.t_maj * sigma_n / pdf;
+                    // Russian roulette on low transmittance (pbrt-v4's 0.05 / 0.75).
+                    let tr = t_ray / (r_l + r_u).average();
+                    if tr.max_component() < 0.05 {
+                        if rng.uniform() < 0.75 {
+                            t_ray = SampledSpectrum::ZERO;
+                        } else {
+                            t_ray /= 0.25;
+                        }
                     }
-                }
-                !t_ray.is_zero()
-            });
-            let w = t_maj / t_maj[0];
-            t_ray *= w;
-            r_l *= w;
-            r_u *= w;
+                    !t_ray.is_zero()
+                });
+                let w = t_maj / t_maj[0];
+                t_ray *= w;
+                r_l *= w;
+                r_u *= w;
+            }
         }
         if t_ray.is_zero() || !t_ray.is_finite() {
             return SampledSpectrum::ZERO;
@@ -438,13 +504,79 @@ fn sample_ld(
         o = offset_ray_origin(s.hit.p, s.hit.n, ray.d);
     }
 
+    let mut r_u = r_u * r_p * scatter_pdf;
+    if let Some(vl) = volume {
+        // The point emits only if the shadow ray arrives in the light's medium; paths
+        // would find it there at a tentative collision, of density sigma_maj.
+        if ray_medium != vl.medium {
+            return SampledSpectrum::ZERO;
+        }
+        let Some(m) = scene.medium(ray_medium) else {
+            return SampledSpectrum::ZERO;
+        };
+        r_u *= majorant_at(m, ls.p_light, last_d, lambda);
+    }
     let r_l = r_l * r_p * p_l;
-    let r_u = r_u * r_p * scatter_pdf;
     if light.is_delta() {
         beta * f_hat * t_ray * ls.l / r_l.average()
     } else {
         beta * f_hat * t_ray * ls.l / (r_l + r_u).average()
     }
+}
+
+/// A point of a volume light seen from `p_ref`: `l` is the source sigma_a Le there and
+/// `pdf` the density per unit solid angle and length (the volume density times r^2).
+#[inline]
+fn sample_volume_light(
+    scene: &Scene,
+    vl: &VolumeLight,
+    p_ref: Vec3,
+    u: [f32; 3],
+    lambda: &SampledWavelengths,
+) -> Option<LightLiSample> {
+    let s = vl.sample_point(u)?;
+    let m = scene.medium(vl.medium)?;
+    let mp = m.properties(s.p, lambda);
+    let l = mp.sigma_a * mp.le;
+    if l.is_zero() {
+        return None;
+    }
+    let to = s.p - p_ref;
+    let r2 = to.length_squared();
+    if !(r2 > 0.0) {
+        return None;
+    }
+    Some(LightLiSample {
+        l,
+        wi: to / r2.sqrt(),
+        pdf: s.pdf * r2,
+        p_light: s.p,
+        n_light: Vec3::ZERO,
+    })
+}
+
+/// The probability density (per unit solid angle and length, times the light's
+/// selection probability) with which `sample_ld` from `p_ref` picks the point `p` of
+/// `medium`'s volume light; None if the medium has none.
+#[inline]
+fn volume_light_pdf(scene: &Scene, medium: MediumId, p_ref: Vec3, p: Vec3) -> Option<f32> {
+    let li = *scene.volume_light_of.get(medium.index()?)?;
+    if li == NO_LIGHT {
+        return None;
+    }
+    let Light::Volume(vl) = &scene.lights[li as usize] else {
+        return None;
+    };
+    Some(scene.light_sampler.pmf(li as usize) * vl.pdf_point(p) * (p - p_ref).length_squared())
+}
+
+/// The majorant at `p` of a medium, for a ray through it along `d`.
+#[inline]
+fn majorant_at(m: &Medium, p: Vec3, d: Vec3, lambda: &SampledWavelengths) -> SampledSpectrum {
+    let eps = 1e-4 * p.abs().max_element().max(1e-2);
+    m.majorants(p - d * eps, d, 2.0 * eps, lambda)
+        .find(|s| s.t_max > eps)
+        .map_or(SampledSpectrum::ZERO, |s| s.sigma_maj)
 }
 
 /// True if the surface only bounds media (shadow rays pass through it).

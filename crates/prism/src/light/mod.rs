@@ -9,6 +9,7 @@ pub mod mapping;
 pub mod moving;
 pub mod sampler;
 pub mod spot;
+pub mod volume;
 
 pub use distant::DistantLight;
 pub use infinite::{ImageInfiniteLight, UniformInfiniteLight};
@@ -16,6 +17,7 @@ pub use mapping::EnvMapping;
 pub use moving::{MovingAreaLight, MovingLight};
 pub use sampler::PowerLightSampler;
 pub use spot::SpotLight;
+pub use volume::VolumeLight;
 
 use crate::geometry::Bounds3;
 use crate::shape::{uniform_area_pdf_to_solid_angle, ShapeRef, Shapes};
@@ -116,6 +118,9 @@ pub enum Light {
     Moving(Arc<MovingLight>),
     /// A diffuse emitter on a shape that moves over the shutter interval.
     MovingArea(Arc<MovingAreaLight>),
+    /// An emissive medium, sampled by the volumetric path tracer (`integrator::volpath`)
+    /// with the medium's properties; `sample_li` knows nothing of media and returns None.
+    Volume(Arc<VolumeLight>),
 }
 
 impl Light {
@@ -173,6 +178,7 @@ impl Light {
             Light::UniformInfinite(il) => il.sample_li(p_ref, u, lambda, allow_incomplete_pdf),
             Light::ImageInfinite(il) => il.sample_li(p_ref, u, lambda, allow_incomplete_pdf),
             Light::Point(pl) => moving::point_li(pl.p, &pl.i, pl.scale, p_ref, lambda),
+            Light::Volume(_) => None,
             Light::DiffuseArea(al) => {
                 let ss = match al.flat_triangle {
                     Some(([p0, p1, p2], n)) => {
@@ -223,7 +229,8 @@ impl Light {
             | Light::Spot(_)
             | Light::Distant(_)
             | Light::UniformInfinite(_)
-            | Light::ImageInfinite(_) => 0.0,
+            | Light::ImageInfinite(_)
+            | Light::Volume(_) => 0.0,
             Light::DiffuseArea(al) => match al.shape {
                 // A triangle is sampled uniformly by area: convert with the stored area.
                 ShapeRef::Triangle { .. } => {
@@ -267,6 +274,9 @@ impl Light {
             // Rigid motion keeps a light's power.
             Light::Moving(ml) => ml.light.phi(lambda),
             Light::MovingArea(al) => al.phi(lambda),
+            // Its power is estimated once, over many wavelengths (`VolumeLight::power`,
+            // which `PowerLightSampler` uses): here spread so that phi / pdf averages to it.
+            Light::Volume(vl) => lambda.pdf() * vl.power,
             Light::DiffuseArea(al) => {
                 let sides = if al.two_sided { 2.0 } else { 1.0 };
                 al.l.sample(lambda) * (PI * sides * al.area * al.scale)

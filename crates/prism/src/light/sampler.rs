@@ -36,6 +36,7 @@ impl PowerLightSampler {
             .map(|l| {
                 let sets: &[SampledWavelengths] = match l {
                     Light::ImageInfinite(_) => &one,
+                    Light::Volume(v) => return v.power.max(0.0),
                     _ => &sets,
                 };
                 let p = sets

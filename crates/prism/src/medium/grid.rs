@@ -165,6 +165,42 @@ impl DensityMedium {
     pub fn bounds(&self) -> Bounds3 {
         self.bounds
     }
+
+    /// Where the medium may emit, as the image of the unit cube, and the resolution of
+    /// its emission data (the cells a volume light would use): None if it emits nothing.
+    pub fn emission_region(&self) -> Option<(Transform, IVec3)> {
+        if !self.is_emissive() {
+            return None;
+        }
+        let grid_res = |g: &GridDensity| g.grid.resolution();
+        let mut res = match &self.density {
+            Density::Grid(g) => grid_res(g),
+            Density::NanoVdb(_) => IVec3::splat(64),
+            Density::Cloud(_) => IVec3::splat(32),
+        };
+        if let Emission::Blackbody {
+            temperature: Temperature::Grid(t),
+            ..
+        } = &self.emission
+        {
+            res = res.max(grid_res(t));
+        }
+        if let EmissionScale::Grid(g) = &self.le_scale {
+            res = res.max(grid_res(g));
+        }
+        unit_box(&self.medium_from_world.inverse(), &self.bounds).map(|t| (t, res))
+    }
+}
+
+/// `world_from_medium` after the map of the unit cube onto `bounds`; None if the box is
+/// flat.
+pub fn unit_box(world_from_medium: &Transform, bounds: &Bounds3) -> Option<Transform> {
+    let scale = Transform::scale(bounds.max - bounds.min)?;
+    Some(
+        world_from_medium
+            .compose(&Transform::translate(bounds.min))
+            .compose(&scale),
+    )
 }
 
 /// A normalised blackbody (pbrt-v4's `BlackbodySpectrum`: 1 at the peak) at `lambda`.

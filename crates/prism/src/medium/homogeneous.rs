@@ -83,6 +83,11 @@ impl MediumModel for HomogeneousMedium {
     }
 
     #[inline]
+    fn uniform_extinction(&self, lambda: &SampledWavelengths) -> Option<SampledSpectrum> {
+        Some(self.sigma_t(lambda))
+    }
+
+    #[inline]
     fn first_collision(&self, u: f32, lambda: &SampledWavelengths) -> f32 {
         // The same arithmetic as sample_t_maj's first step over the one segment.
         let sigma0 = self.sigma_t(lambda)[0];

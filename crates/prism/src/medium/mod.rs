@@ -128,6 +128,15 @@ pub trait MediumModel {
     fn first_collision(&self, _u: f32, _lambda: &SampledWavelengths) -> f32 {
         f32::INFINITY
     }
+
+    /// The extinction, if it is the same everywhere the medium is (a homogeneous
+    /// medium): shadow rays then take the transmittance exp(-sigma_t d) in closed form
+    /// instead of ratio tracking, whose estimate with the majorant equal to sigma_t is
+    /// 0 or 1.
+    #[inline]
+    fn uniform_extinction(&self, _lambda: &SampledWavelengths) -> Option<SampledSpectrum> {
+        None
+    }
 }
 
 /// The media prism renders: a closed set dispatched statically.
@@ -137,6 +146,19 @@ pub enum Medium {
     /// `uniformgrid`, `nanovdb` and `cloud`.
     Density(Box<DensityMedium>),
     Rgb(Box<RgbGridMedium>),
+}
+
+impl Medium {
+    /// Where the medium may emit, as the image of the unit cube, and the resolution of
+    /// its emission data; None if it emits nothing or has no bounds of its own (a
+    /// homogeneous medium fills whatever its interfaces enclose).
+    pub fn emission_region(&self) -> Option<(crate::geometry::Transform, glam::IVec3)> {
+        match self {
+            Medium::Homogeneous(_) => None,
+            Medium::Density(m) => m.emission_region(),
+            Medium::Rgb(m) => m.emission_region(),
+        }
+    }
 }
 
 /// The majorant iterator of any [`Medium`].
@@ -188,6 +210,14 @@ impl MediumModel for Medium {
             Medium::Homogeneous(m) => m.is_emissive(),
             Medium::Density(m) => m.is_emissive(),
             Medium::Rgb(m) => m.is_emissive(),
+        }
+    }
+
+    #[inline]
+    fn uniform_extinction(&self, lambda: &SampledWavelengths) -> Option<SampledSpectrum> {
+        match self {
+            Medium::Homogeneous(m) => m.uniform_extinction(lambda),
+            Medium::Density(_) | Medium::Rgb(_) => None,
         }
     }
 

@@ -120,6 +120,16 @@ impl RgbGridMedium {
         }
     }
 
+    /// Where the medium may emit, as the image of the unit cube, and its emission grid's
+    /// resolution: None if it emits nothing.
+    pub fn emission_region(&self) -> Option<(Transform, IVec3)> {
+        if !self.is_emissive() {
+            return None;
+        }
+        let res = self.le.as_ref()?.res;
+        super::grid::unit_box(&self.medium_from_world.inverse(), &self.bounds).map(|t| (t, res))
+    }
+
     #[inline]
     fn unit(&self, p: Vec3) -> Vec3 {
         (p - self.bounds.min) / (self.bounds.max - self.bounds.min).max(Vec3::splat(1e-30))

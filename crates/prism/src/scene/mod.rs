@@ -13,9 +13,9 @@ use crate::accel::{Accel, Hit};
 use crate::camera::Camera;
 use crate::film::{Filter, SpectralFilmSettings};
 use crate::geometry::Ray;
-use crate::light::{Light, PowerLightSampler};
+use crate::light::{Light, PowerLightSampler, VolumeLight};
 use crate::material::Material;
-use crate::medium::{Medium, MediumId, MediumInterface};
+use crate::medium::{Medium, MediumId, MediumInterface, MediumModel};
 use crate::sampling::SamplerKind;
 use crate::shape::{ShapeRef, Shapes, SurfaceHit};
 use glam::Vec3;
@@ -57,6 +57,9 @@ pub struct RenderSettings {
     pub integrator: IntegratorKind,
     pub max_depth: u32,
     pub regularize: bool,
+    /// Emissive media are sampled as lights by `volpath` (prism's `"bool volumelights"`
+    /// integrator parameter; on by default).
+    pub volume_lights: bool,
     /// pbrt's Film "maxcomponentvalue": clamp of each sample's RGB.
     pub max_component: f32,
     /// ISO / 100 * exposure time, pbrt-v4's imaging ratio.
@@ -86,7 +89,13 @@ pub struct Scene {
     pub media: Vec<Medium>,
     /// The medium the camera sits in.
     pub camera_medium: MediumId,
+    /// Per medium (`media[i]`), the index of its volume light in `lights`, or
+    /// `NO_LIGHT`.
+    pub volume_light_of: Vec<u32>,
 }
+
+/// No volume light (`Scene::volume_light_of`).
+pub const NO_LIGHT: u32 = u32::MAX;
 
 /// A ray's closest hit whose interaction is not computed yet.
 #[derive(Clone, Copy, Debug)]
@@ -164,7 +173,79 @@ impl Scene {
             settings,
             media: Vec::new(),
             camera_medium: MediumId::VACUUM,
+            volume_light_of: Vec::new(),
         }
+    }
+
+    /// Installs the scene's media and the camera's medium, and (with
+    /// `settings.volume_lights`) a volume light for each emissive medium with bounds: a
+    /// grid medium over its box; a homogeneous medium over the bounding box of the shapes
+    /// it is inside of, if it is outside of none and the camera is not in it (otherwise
+    /// it may fill unbounded space, and only paths find its emission). The light sampler
+    /// is rebuilt with them.
+    pub fn set_media(&mut self, media: Vec<Medium>, camera_medium: MediumId) {
+        self.media = media;
+        self.camera_medium = camera_medium;
+        self.volume_light_of = vec![NO_LIGHT; self.media.len()];
+        if !self.settings.volume_lights {
+            return;
+        }
+        let mut added = false;
+        for i in 0..self.media.len() {
+            let id = MediumId(i as u16 + 1);
+            let m = &self.media[i];
+            if !m.is_emissive() {
+                continue;
+            }
+            let region = match m {
+                Medium::Homogeneous(_) => self.enclosing_box(id).map(|t| (t, glam::IVec3::ONE)),
+                _ => m.emission_region(),
+            };
+            let Some((world_from_unit, res)) = region else {
+                continue;
+            };
+            if let Some(vl) = VolumeLight::new(id, m, world_from_unit, res) {
+                self.volume_light_of[i] = self.lights.len() as u32;
+                self.lights.push(Light::Volume(std::sync::Arc::new(vl)));
+                added = true;
+            }
+        }
+        if added {
+            self.light_sampler = PowerLightSampler::new(&self.lights);
+        }
+    }
+
+    /// The world box (as the image of the unit cube) of the shapes that have medium `id`
+    /// inside, if the medium is bounded by them: no shape has it outside and the camera
+    /// is not in it.
+    fn enclosing_box(&self, id: MediumId) -> Option<crate::geometry::Transform> {
+        use crate::geometry::{Bounds3, Transform};
+        if self.camera_medium == id {
+            return None;
+        }
+        let mut b: Option<Bounds3> = None;
+        let mut add = |x: Bounds3| b = Some(b.map_or(x, |a| a.union(x)));
+        for (k, info) in self.mesh_info.iter().enumerate() {
+            if info.media.outside == id && info.media.inside != id {
+                return None;
+            }
+            if info.media.inside == id && info.media.outside != id {
+                for &p in &self.shapes.meshes[k].p {
+                    add(Bounds3::from_point(p));
+                }
+            }
+        }
+        for (k, info) in self.analytic_info.iter().enumerate() {
+            if info.media.outside == id && info.media.inside != id {
+                return None;
+            }
+            if info.media.inside == id && info.media.outside != id {
+                add(self.shapes.analytic[k].bounds());
+            }
+        }
+        let b = b?;
+        let scale = Transform::scale(b.max - b.min)?;
+        Some(Transform::translate(b.min).compose(&scale))
     }
 
     /// The medium of an id, `None` for vacuum.

@@ -342,6 +342,8 @@ impl Builder {
         }
         let max_depth = i_params.get_one_int("maxdepth", 5)?.max(0) as u32;
         let regularize = i_params.get_one_bool("regularize", false)?;
+        // prism extension: emissive media as lights for next-event estimation (volpath).
+        let volume_lights = i_params.get_one_bool("volumelights", true)?;
         let ls = i_params.get_one_string("lightsampler", "bvh")?;
         match ls.as_str() {
             "power" => {}
@@ -373,6 +375,7 @@ impl Builder {
             integrator,
             max_depth,
             regularize,
+            volume_lights,
             max_component,
             exposure: exposure_time * iso / 100.0,
             spectral,
@@ -387,8 +390,7 @@ impl Builder {
             camera,
             settings,
         );
-        scene.media = self.media;
-        scene.camera_medium = camera_medium;
+        scene.set_media(self.media, camera_medium);
         Ok(Loaded {
             scene,
             warnings: self.warnings,
