@@ -1617,6 +1617,7 @@ fn zero_luminance_emission_is_rejected_not_infinite() {
                         Light::ImageInfinite(l) => l.scale,
                         Light::MovingArea(l) => l.scale,
                         Light::Moving(_) => 1.0,
+                        Light::Volume(v) => v.power,
                     };
                     assert!(scale.is_finite(), "light scale {scale} for:\n{src}");
                 }
