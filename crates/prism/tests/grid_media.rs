@@ -293,6 +293,79 @@ fn an_rgb_grid_absorbs_per_colour() {
 }
 
 #[test]
+fn nanovdb_and_openvdb_files_attenuate_as_their_density() {
+    // The committed fixtures hold the same field (1 + x/2 + y/4 - z/8 in index space,
+    // 16^3 voxels of 0.1 at (1, 2, 3)), as NanoVDB and as OpenVDB. Under Scale 2 2 1
+    // after Translate -1.75 -2.75 0 the view's x, y in [-1, 1] map to the grid's
+    // 1.75 +- 0.5, 2.75 +- 0.5, inside its block. The image mean is the view's average of
+    // T = exp(-sigma_a * integral of the density along z over the medium's bounds),
+    // computed here from the grid's own lookup (tests/volume.rs checks the lookup against
+    // the closed form), per pixel. Delta tracking is binary per sample: 24x24 pixels x 512
+    // spp give a standard error of the mean ratio under 0.25 %; tolerance 4 of them and
+    // at most 1 %.
+    use prism::volume::NanoVdbFile;
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/volume");
+    let grid = NanoVdbFile::open(format!("{dir}/linear.nvdb"))
+        .unwrap()
+        .float_grid("density")
+        .unwrap();
+    let b = grid.world_bounds();
+    let sigma = 0.05f64;
+    // Per pixel (row-major from the top; pbrt's raster x runs along camera +x, raster y
+    // down camera y), T averaged over its footprint (4x4 points).
+    let res = 24usize;
+    let nz = 200;
+    let expected: Vec<f64> = (0..res * res)
+        .map(|p| {
+            let (px, py) = ((p % res) as f32, (p / res) as f32);
+            let mut t = 0.0f64;
+            for s in 0..16 {
+                let (sx, sy) = ((s % 4) as f32 + 0.5, (s / 4) as f32 + 0.5);
+                let cx = -1.0 + 2.0 * (px + sx / 4.0) / res as f32;
+                let cy = 1.0 - 2.0 * (py + sy / 4.0) / res as f32;
+                // Medium space: x_m = x / 2 + 1.75, y_m = y / 2 + 2.75.
+                let (x, y) = (cx / 2.0 + 1.75, cy / 2.0 + 2.75);
+                let dz = (b.max.z - b.min.z) / nz as f32;
+                let tau: f64 = (0..nz)
+                    .map(|k| {
+                        let z = b.min.z + (k as f32 + 0.5) * dz;
+                        grid.sample_world(glam::Vec3::new(x, y, z)) as f64 * dz as f64
+                    })
+                    .sum();
+                t += (-sigma * tau).exp();
+            }
+            t / 16.0
+        })
+        .collect();
+    let clear = render_scene(&load(&format!("{}{}", header(24, 4, 5), emitter())), 1);
+    for file in ["linear.nvdb", "linear.vdb"] {
+        let medium = format!(
+            "AttributeBegin\n Scale 2 2 1\n Translate -1.75 -2.75 0\n\
+             MakeNamedMedium \"vdb\" \"string type\" \"nanovdb\" \
+             \"string filename\" \"{dir}/{file}\" \
+             \"spectrum sigma_a\" [ 360 {sigma} 830 {sigma} ] \"rgb sigma_s\" [ 0 0 0 ]\n\
+             AttributeEnd\n"
+        );
+        let scene = load(&format!(
+            "{medium}{}{}{}",
+            header(24, 512, 5),
+            emitter(),
+            slab("vdb", 2.5, 5.0)
+        ));
+        let film = render_scene(&scene, 3);
+        let (l0, _) = mean_se(&bucket(&clear, 1));
+        // Each pixel's T over its expected value: 1 on average, the spread only noise.
+        let r: Vec<f64> = bucket(&film, 1)
+            .iter()
+            .zip(&expected)
+            .map(|(v, e)| v / l0 / e)
+            .collect();
+        let (m, se) = mean_se(&r);
+        check(&format!("{file} T / expected"), m, se, 1.0, 0.01);
+    }
+}
+
+#[test]
 fn grid_errors_name_the_place() {
     let cases = [
         (

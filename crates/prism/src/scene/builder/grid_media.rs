@@ -11,7 +11,8 @@
 //!   required; Le needs sigma_a), `scale`, `Lescale`, `p0`, `p1`.
 //! - `cloud`: `density` (1), `wispiness` (1), `frequency` (5), `sigma_a`, `sigma_s`,
 //!   `p0`, `p1`.
-//! - `nanovdb`: `filename`, `gridname` ("density"), `temperaturename` ("temperature";
+//! - `nanovdb`: `filename` (NanoVDB; a `.vdb` name is read as OpenVDB, a prism
+//!   extension), `gridname` ("density"), `temperaturename` ("temperature";
 //!   used if the file has it), `Lescale`, `temperatureoffset`/`temperaturecutoff`,
 //!   `temperaturescale`, `sigma_a`, `sigma_s`, `scale`.
 //!
@@ -25,7 +26,7 @@ use crate::medium::grid::{
     grid_density, Density, DensityMedium, DensityMediumDesc, Emission, EmissionScale, Temperature,
 };
 use crate::medium::rgbgrid::{RgbGrid, RgbGridMedium};
-use crate::volume::{CloudDensity, NanoVdbFile};
+use crate::volume::{CloudDensity, NanoVdbFile, VdbFile};
 use glam::IVec3;
 
 impl Builder {
@@ -232,14 +233,30 @@ impl Builder {
                             ));
                         }
                         let path = self.base_dir.join(&file);
-                        let err = |e: crate::volume::NanoVdbError| {
-                            SceneError::at(&at("filename"), format!("{what}: {e}"))
-                        };
-                        let f = NanoVdbFile::open(&path).map_err(err)?;
                         let gridname = params.get_one_string("gridname", "density")?;
-                        let density = f.float_grid(&gridname).map_err(err)?;
                         let tname = params.get_one_string("temperaturename", "temperature")?;
-                        let temp = f.float_grid_if_present(&tname).map_err(err)?;
+                        let err =
+                            |e: String| SceneError::at(&at("filename"), format!("{what}: {e}"));
+                        // A .vdb file is read as OpenVDB (a prism extension; pbrt-v4 reads
+                        // NanoVDB only), anything else as NanoVDB.
+                        let is_vdb = path
+                            .extension()
+                            .is_some_and(|e| e.eq_ignore_ascii_case("vdb"));
+                        let (density, temp) = if is_vdb {
+                            let f = VdbFile::open(&path).map_err(|e| err(e.to_string()))?;
+                            (
+                                f.float_grid(&gridname).map_err(|e| err(e.to_string()))?,
+                                f.float_grid_if_present(&tname)
+                                    .map_err(|e| err(e.to_string()))?,
+                            )
+                        } else {
+                            let f = NanoVdbFile::open(&path).map_err(|e| err(e.to_string()))?;
+                            (
+                                f.float_grid(&gridname).map_err(|e| err(e.to_string()))?,
+                                f.float_grid_if_present(&tname)
+                                    .map_err(|e| err(e.to_string()))?,
+                            )
+                        };
                         let le_scale = params.get_one_float("Lescale", 1.0)?;
                         non_negative(le_scale, "Lescale")?;
                         let emission = match temp {
