@@ -164,7 +164,7 @@ fn attribute_errors_are_located() {
 }
 
 #[test]
-fn media_are_resolved_to_ids_and_grid_types_are_unsupported() {
+fn media_are_resolved_to_ids_and_bad_grids_are_errors() {
     // Declared but unused media, and an explicit vacuum interface, render as before.
     let s = world(
         "MakeNamedMedium \"fog\" \"string type\" \"homogeneous\" \"rgb sigma_a\" [ 1 1 1 ]\n\
@@ -187,22 +187,20 @@ fn media_are_resolved_to_ids_and_grid_types_are_unsupported() {
         "{decl}MediumInterface \"\" \"fog\"\nCamera \"perspective\"\nWorldBegin\n"
     ));
     assert_eq!(s.camera_medium, MediumId(1));
-    let grid = "MakeNamedMedium \"g\" \"string type\" \"uniformgrid\"\n";
+    // A grid medium without its data is an error at its declaration.
     assert_error_at(
-        &format!("WorldBegin\n{grid}MediumInterface \"g\" \"\"\nShape \"sphere\"\n"),
-        "Shape",
-        &["\"g\"", "uniformgrid", "not supported", "t.pbrt:3:1"],
+        "WorldBegin\nMakeNamedMedium \"g\" \"string type\" \"uniformgrid\"\n",
+        "MakeNamedMedium",
+        &["\"g\"", "uniformgrid", "density"],
     );
-    assert_error_at(
-        &format!("WorldBegin\n{grid}MediumInterface \"g\"\nLightSource \"point\"\n"),
-        "LightSource",
-        &["\"g\"", "not supported"],
-    );
-    assert_error_at(
-        &format!("{grid}MediumInterface \"\" \"g\"\nCamera \"perspective\"\nWorldBegin\n"),
-        "Camera",
-        &["\"g\"", "not supported"],
-    );
+    // A grid medium on a shape, a light and the camera gets its id.
+    let grid = "MakeNamedMedium \"g\" \"string type\" \"uniformgrid\" \"float density\" [ 1 ]\n";
+    let s = scene(&format!(
+        "{grid}MediumInterface \"\" \"g\"\nCamera \"perspective\"\nWorldBegin\n\
+         MediumInterface \"g\" \"\"\nShape \"sphere\"\nLightSource \"point\"\n"
+    ));
+    assert_eq!(s.camera_medium, MediumId(1));
+    assert_eq!(s.analytic_info[0].media.inside, MediumId(1));
     assert_error_at(
         "WorldBegin\nMediumInterface \"smoke\" \"\"\nShape \"sphere\"\n",
         "Shape",

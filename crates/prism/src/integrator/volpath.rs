@@ -77,7 +77,9 @@ pub fn li(
         rays.camera_or_bounce += 1;
         // In a medium the walk's random numbers come first: a homogeneous medium then
         // tells where the walk ends at the latest, and surfaces beyond do not matter.
+        let sampled_medium = scene.medium(medium).and_then(|m| m.at_wavelengths(lambda));
         let walk = scene.medium(medium).map(|m| {
+            let m = sampled_medium.as_ref().unwrap_or(m);
             let h0 = sampler.get_1d().to_bits() as u64;
             let h1 = sampler.get_1d().to_bits() as u64;
             let u = sampler.get_1d();
@@ -88,7 +90,7 @@ pub fn li(
         let hit = scene.intersect_deferred(&ray, bound);
 
         if let Some((m, mut rng, u, bound)) = walk {
-            let analytic = m.uniform_extinction(lambda).is_some();
+            let analytic = matches!(m, Medium::Sampled(_));
             let mut scattered = false;
             let mut terminated = false;
             // A null collision past the bound (round-off in a homogeneous medium) restarts
@@ -152,7 +154,7 @@ pub fn li(
                         l += sample_ld(
                             scene,
                             &scatter,
-                            medium,
+                            (medium, Some(m)),
                             ray.time,
                             beta,
                             r_u,
@@ -296,7 +298,7 @@ pub fn li(
             l += sample_ld(
                 scene,
                 &scatter,
-                medium,
+                (medium, sampled_medium.as_ref().or(scene.medium(medium))),
                 ray.time,
                 beta,
                 r_u,
@@ -361,7 +363,7 @@ pub fn li(
 fn sample_ld(
     scene: &Scene,
     scatter: &Scatter,
-    medium: MediumId,
+    (medium, current): (MediumId, Option<&Medium>),
     time: f32,
     beta: SampledSpectrum,
     r_p: SampledSpectrum,
@@ -456,7 +458,22 @@ fn sample_ld(
             ShadowHit::Surface(s) if is_interface(scene, &s) => Some(s),
             ShadowHit::Surface(_) => return SampledSpectrum::ZERO,
         };
-        if let Some(m) = scene.medium(ray_medium) {
+        let sampled;
+        let m = if ray_medium == medium && current.is_some() {
+            current
+        } else {
+            match scene.medium(ray_medium) {
+                Some(m) => match m.at_wavelengths(lambda) {
+                    Some(s) => {
+                        sampled = s;
+                        Some(&sampled)
+                    }
+                    None => Some(m),
+                },
+                None => None,
+            }
+        };
+        if let Some(m) = m {
             let t_max = si.as_ref().map_or(t_end, |s| s.t);
             if let Some(sigma_t) = m.uniform_extinction(lambda) {
                 // Closed form: the estimate is exact, and the path found by unidirectional

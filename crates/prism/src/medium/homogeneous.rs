@@ -44,6 +44,68 @@ impl HomogeneousMedium {
     pub fn sigma_t(&self, lambda: &SampledWavelengths) -> SampledSpectrum {
         (self.sigma_a.sample(lambda) + self.sigma_s.sample(lambda)) * self.sigma_scale
     }
+
+    /// The medium at a path's wavelengths: its spectra evaluated once, for the many
+    /// lookups of a bounce (first collision, majorant, properties, shadow rays).
+    #[inline]
+    pub fn at_wavelengths(&self, lambda: &SampledWavelengths) -> SampledHomogeneous {
+        let props = self.properties(Vec3::ZERO, lambda);
+        SampledHomogeneous {
+            sigma_t: props.sigma_a + props.sigma_s,
+            props,
+        }
+    }
+}
+
+/// A [`HomogeneousMedium`] evaluated at one set of wavelengths (valid only for those).
+#[derive(Clone, Copy, Debug)]
+pub struct SampledHomogeneous {
+    props: MediumProperties,
+    sigma_t: SampledSpectrum,
+}
+
+impl MediumModel for SampledHomogeneous {
+    type Majorants<'a> = std::option::IntoIter<MajorantSegment>;
+
+    #[inline]
+    fn majorants<'a>(
+        &'a self,
+        _o: Vec3,
+        _d: Vec3,
+        t_max: f32,
+        _lambda: &SampledWavelengths,
+    ) -> Self::Majorants<'a> {
+        Some(MajorantSegment {
+            t_min: 0.0,
+            t_max,
+            sigma_maj: self.sigma_t,
+        })
+        .into_iter()
+    }
+
+    #[inline]
+    fn properties(&self, _p: Vec3, _lambda: &SampledWavelengths) -> MediumProperties {
+        self.props
+    }
+
+    fn is_emissive(&self) -> bool {
+        !self.props.le.is_zero()
+    }
+
+    #[inline]
+    fn uniform_extinction(&self, _lambda: &SampledWavelengths) -> Option<SampledSpectrum> {
+        Some(self.sigma_t)
+    }
+
+    #[inline]
+    fn first_collision(&self, u: f32, _lambda: &SampledWavelengths) -> f32 {
+        let sigma0 = self.sigma_t[0];
+        if sigma0 > 0.0 {
+            0.0 + super::free_flight(u, sigma0)
+        } else {
+            f32::INFINITY
+        }
+    }
 }
 
 impl MediumModel for HomogeneousMedium {

@@ -19,7 +19,7 @@ pub mod phase;
 pub mod rgbgrid;
 
 pub use grid::{DensityMedium, GridMajorants};
-pub use homogeneous::HomogeneousMedium;
+pub use homogeneous::{HomogeneousMedium, SampledHomogeneous};
 pub use phase::{PhaseFunction, PhaseSample};
 pub use rgbgrid::RgbGridMedium;
 
@@ -146,6 +146,9 @@ pub enum Medium {
     /// `uniformgrid`, `nanovdb` and `cloud`.
     Density(Box<DensityMedium>),
     Rgb(Box<RgbGridMedium>),
+    /// A homogeneous medium evaluated at a path's wavelengths (`Medium::at_wavelengths`;
+    /// never in a scene).
+    Sampled(SampledHomogeneous),
 }
 
 impl Medium {
@@ -154,9 +157,21 @@ impl Medium {
     /// homogeneous medium fills whatever its interfaces enclose).
     pub fn emission_region(&self) -> Option<(crate::geometry::Transform, glam::IVec3)> {
         match self {
-            Medium::Homogeneous(_) => None,
+            Medium::Homogeneous(_) | Medium::Sampled(_) => None,
             Medium::Density(m) => m.emission_region(),
             Medium::Rgb(m) => m.emission_region(),
+        }
+    }
+}
+
+impl Medium {
+    /// The medium with its spectra evaluated at `lambda`, if that saves work (a
+    /// homogeneous medium, looked up several times a bounce); valid for `lambda` only.
+    #[inline]
+    pub fn at_wavelengths(&self, lambda: &SampledWavelengths) -> Option<Medium> {
+        match self {
+            Medium::Homogeneous(m) => Some(Medium::Sampled(m.at_wavelengths(lambda))),
+            _ => None,
         }
     }
 }
@@ -191,6 +206,7 @@ impl MediumModel for Medium {
     ) -> Majorants<'a> {
         match self {
             Medium::Homogeneous(m) => Majorants::Homogeneous(m.majorants(o, d, t_max, lambda)),
+            Medium::Sampled(m) => Majorants::Homogeneous(m.majorants(o, d, t_max, lambda)),
             Medium::Density(m) => Majorants::Grid(m.majorants(o, d, t_max, lambda)),
             Medium::Rgb(m) => Majorants::Grid(m.majorants(o, d, t_max, lambda)),
         }
@@ -200,6 +216,7 @@ impl MediumModel for Medium {
     fn properties(&self, p: Vec3, lambda: &SampledWavelengths) -> MediumProperties {
         match self {
             Medium::Homogeneous(m) => m.properties(p, lambda),
+            Medium::Sampled(m) => m.properties(p, lambda),
             Medium::Density(m) => m.properties(p, lambda),
             Medium::Rgb(m) => m.properties(p, lambda),
         }
@@ -208,6 +225,7 @@ impl MediumModel for Medium {
     fn is_emissive(&self) -> bool {
         match self {
             Medium::Homogeneous(m) => m.is_emissive(),
+            Medium::Sampled(m) => m.is_emissive(),
             Medium::Density(m) => m.is_emissive(),
             Medium::Rgb(m) => m.is_emissive(),
         }
@@ -217,6 +235,7 @@ impl MediumModel for Medium {
     fn uniform_extinction(&self, lambda: &SampledWavelengths) -> Option<SampledSpectrum> {
         match self {
             Medium::Homogeneous(m) => m.uniform_extinction(lambda),
+            Medium::Sampled(m) => m.uniform_extinction(lambda),
             Medium::Density(_) | Medium::Rgb(_) => None,
         }
     }
@@ -225,6 +244,7 @@ impl MediumModel for Medium {
     fn first_collision(&self, u: f32, lambda: &SampledWavelengths) -> f32 {
         match self {
             Medium::Homogeneous(m) => m.first_collision(u, lambda),
+            Medium::Sampled(m) => m.first_collision(u, lambda),
             Medium::Density(_) | Medium::Rgb(_) => f32::INFINITY,
         }
     }
