@@ -561,15 +561,14 @@ fn info_describes_the_scene_and_lists_what_prism_lacks() {
     let out = stdout(&o);
     for want in [
         "image:      64x32",
-        "1 meshes (1 triangles); analytic: 1 Sphere",
+        "1 meshes (1 triangles); analytic: 2 Sphere",
         "instances:  2 of 1 objects (1 primitives stored, 2 instanced)",
         "lights:     1 Point",
         "bounds:     [-1, -1, -1] to [6, 1, 1]",
         "memory:",
         // Unknown parameters are warnings here, and every missing feature is listed.
         "s.pbrt:5:16: unknown parameter \"float bogus\"",
-        "missing:    2 uses",
-        "s.pbrt:14:1: Shape in a participating medium (\"fog\", cloud, MediumInterface at s.pbrt:13:1) is not supported",
+        "missing:    1 use",
         "s.pbrt:16:1: Shape \"curve\" is not supported",
     ] {
         assert!(out.contains(want), "want {want:?} in:\n{out}");

@@ -302,7 +302,7 @@ fn shadow_scene(slab_medium: Option<&str>) -> String {
     };
     format!(
         "MakeNamedMedium \"slab\" \"string type\" \"homogeneous\" \
-         \"rgb sigma_a\" [ 0.2 0.2 0.2 ] \"rgb sigma_s\" [ 0.5 0.5 0.5 ] \"float g\" 0.6\n\
+         \"spectrum sigma_a\" [ 360 0.2 830 0.2 ] \"spectrum sigma_s\" [ 360 0.5 830 0.5 ] \"float g\" 0.6\n\
          LookAt 0 1 0  0 0 0.5  0 0 1\n\
          Camera \"perspective\" \"float fov\" 40\n\
          Film \"rgb\" \"integer xresolution\" 32 \"integer yresolution\" 32\n\
@@ -329,9 +329,11 @@ fn shadow_scene(slab_medium: Option<&str>) -> String {
 fn a_scattering_slab_darkens_the_floor_by_its_transmittance() {
     // Direct light only (maxdepth 1): the floor's radiance is scaled by the slab's
     // transmittance exp(-(0.2 + 0.5) 1) = 0.497 along the vertical shadow rays, which
-    // ratio tracking estimates after crossing the slab's two interface planes. The
-    // estimate per shadow ray is binary (homogeneous: the majorant is sigma_t), relative
-    // standard deviation 1.0; 32x32 x 1024 spp give 0.1 %; 4 of them, at most 0.5 %.
+    // cross the slab's two interface planes and take the homogeneous medium's
+    // transmittance in closed form. The ratio's error is then mostly that of the lit
+    // image's mean it divides by (32x32 x 1024 spp), so the two standard errors are
+    // combined; 4 of them, at most 0.5 %. (Constant spectra: an RGB grey upsamples to a
+    // spectrum flat only to about 1e-3, which this test would see.)
     let lit = load_scene(&shadow_scene(None));
     let (l0, se0) = mean_se(&pixel_luminance(&render_scene(&lit, 1)));
     assert!(l0 > 0.0 && se0 < 1e-3 * l0);
@@ -340,7 +342,8 @@ fn a_scattering_slab_darkens_the_floor_by_its_transmittance() {
         .iter()
         .map(|v| v / l0)
         .collect();
-    let (m, se) = mean_se(&ratio);
+    let (m, se_shaded) = mean_se(&ratio);
+    let se = m * ((se_shaded / m).powi(2) + (se0 / l0).powi(2)).sqrt();
     assert_ratio("floor behind slab", m, se, (-0.7f64).exp(), 0.005);
 }
 

@@ -437,6 +437,13 @@ fn sample_ld(
     let mut r_l = SampledSpectrum::ONE;
     let mut r_u = SampledSpectrum::ONE;
     let mut o = o;
+    // Where the current stretch of medium really starts: the surface point, not the ray
+    // origin offset from it (1e-4 of the scene's scale, which would otherwise be left out
+    // of every medium the shadow ray enters).
+    let mut seg_start = match *scatter {
+        Scatter::Surface { si, .. } => si.hit.p,
+        Scatter::Medium { p, .. } => p,
+    };
     let mut last_d = ls.wi;
     for _ in 0..MAX_INTERFACE_CROSSINGS {
         let to = target - o;
@@ -474,7 +481,18 @@ fn sample_ld(
             }
         };
         if let Some(m) = m {
-            let t_max = si.as_ref().map_or(t_end, |s| s.t);
+            // The medium's stretch: from the true start to the next surface, or to the
+            // light point itself (not the offset target).
+            let back = (ray.o - seg_start).dot(ray.d).max(0.0);
+            let t_end_medium = si
+                .as_ref()
+                .map_or((ls.p_light - ray.o).dot(ray.d).max(t_end), |s| s.t);
+            let ray = Ray {
+                o: ray.o - ray.d * back,
+                d: ray.d,
+                time: ray.time,
+            };
+            let t_max = t_end_medium + back;
             if let Some(sigma_t) = m.uniform_extinction(lambda) {
                 // Closed form: the estimate is exact, and the path found by unidirectional
                 // sampling had the probability of crossing it.
@@ -519,6 +537,7 @@ fn sample_ld(
         };
         ray_medium = s.media.medium_towards(s.hit.n, ray.d, ray_medium);
         o = offset_ray_origin(s.hit.p, s.hit.n, ray.d);
+        seg_start = s.hit.p;
     }
 
     let mut r_u = r_u * r_p * scatter_pdf;
