@@ -4,7 +4,7 @@
 //! image is bit-identical for any thread count.
 
 use crate::camera::CameraSample;
-use crate::film::{Film, FilterSampler, Pixel, SpectralBuckets};
+use crate::film::{Film, Filter, FilterSampler, Pixel, SpectralBuckets};
 use crate::integrator::{path, volpath, RayCounter};
 use crate::sampling::Sampler;
 use crate::scene::{IntegratorKind, Scene};
@@ -66,6 +66,15 @@ pub fn render(
     let mut film = Film::with_spectral(w, h, spectral);
     let nb = spectral.map_or(0, |s| s.buckets as usize);
     let filter = FilterSampler::new(scene.settings.filter);
+    // Mitsuba-style reconstruction (prism's Film "bool splat"): each sample lands
+    // uniformly in its pixel and adds to every pixel its filter reaches.
+    let splat = (scene.settings.splat && spectral.is_none()).then(|| Splat {
+        filter: scene.settings.filter,
+        margin: (scene.settings.filter.radius().max_element() - 0.5)
+            .ceil()
+            .max(0.0) as i64,
+        origin: (bx, by),
+    });
     let tiles: Vec<(u32, u32)> = (0..h.div_ceil(TILE))
         .flat_map(|ty| (0..w.div_ceil(TILE)).map(move |tx| (tx, ty)))
         .collect();
@@ -83,6 +92,55 @@ pub fn render(
     while first < spp {
         let count = pass.min(spp - first);
         let interrupted = AtomicBool::new(false);
+        if let Some(sp) = &splat {
+            let results: Vec<SplatTile> = tiles
+                .par_iter()
+                .map(|&(tx, ty)| {
+                    if cancel.load(Ordering::Relaxed) {
+                        interrupted.store(true, Ordering::Relaxed);
+                        return SplatTile::default();
+                    }
+                    let (t, bad, counter) =
+                        splat_tile(scene, sp, (tx, ty), (w, h), first, count, opts);
+                    non_finite.fetch_add(bad, Ordering::Relaxed);
+                    rays.lock().expect("ray counter").add(&counter);
+                    let n = t.samples * count as u64;
+                    let n = done.fetch_add(n, Ordering::Relaxed) + n;
+                    progress.update(n, total);
+                    t
+                })
+                .collect();
+            // Tiles overlap by the filter's margin: added in tile order, so the sums do not
+            // depend on the thread count.
+            for t in &results {
+                for (k, p) in t.pixels.iter().enumerate() {
+                    let x = t.x0 + (k as i64 % t.width);
+                    let y = t.y0 + (k as i64 / t.width);
+                    if x < 0 || y < 0 || x >= w as i64 || y >= h as i64 {
+                        continue;
+                    }
+                    let f = &mut film.pixels[(y as u32 * w + x as u32) as usize];
+                    for c in 0..3 {
+                        f.rgb_sum[c] += p.rgb_sum[c];
+                    }
+                    f.weight_sum += p.weight_sum;
+                    f.samples += p.samples;
+                }
+            }
+            if interrupted.load(Ordering::Relaxed) {
+                stats.interrupted = true;
+                break;
+            }
+            first += count;
+            stats.spp_done = first;
+            pass = (pass * 2).min(16);
+            if let Some(limit) = opts.time_limit {
+                if start.elapsed() >= limit {
+                    break;
+                }
+            }
+            continue;
+        }
         let results: Vec<((u32, u32), Vec<Pixel>, Buckets)> = tiles
             .par_iter()
             .map(|&(tx, ty)| {
@@ -121,45 +179,14 @@ pub fn render(
                         k += 1;
                         for s in first..first + count {
                             let (x, y) = (x + bx, y + by);
-                            sampler.start_pixel_sample((x, y), s);
-                            let (offset, weight) = filter.sample(sampler.get_pixel_2d());
-                            let p_film = Vec2::new(x as f32 + 0.5, y as f32 + 0.5) + offset;
-                            let time = sampler.get_1d();
-                            let p_lens = sampler.get_2d();
-                            let u_lambda = sampler.get_1d();
-                            let mut lambda = match &spectral {
-                                Some(sp) => sp.sample_wavelengths(u_lambda),
-                                None => SampledWavelengths::sample_visible(u_lambda),
-                            };
-                            let cs = CameraSample {
-                                p_film,
-                                p_lens,
-                                time,
-                            };
-                            // A ray the lens blocks is a sample of zero.
-                            let l = match scene.camera.sample_ray(&cs, &mut lambda) {
-                                Some(c) => {
-                                    // Direct calls, so path::li stays inlinable.
-                                    let l = match scene.settings.integrator {
-                                        IntegratorKind::Path => path::li(
-                                            scene,
-                                            c.ray,
-                                            &mut lambda,
-                                            &mut sampler,
-                                            &mut counter,
-                                        ),
-                                        IntegratorKind::VolPath => volpath::li(
-                                            scene,
-                                            c.ray,
-                                            &mut lambda,
-                                            &mut sampler,
-                                            &mut counter,
-                                        ),
-                                    };
-                                    l * (c.weight * scene.settings.exposure)
-                                }
-                                None => SampledSpectrum::splat(0.0),
-                            };
+                            let (l, lambda, weight) = camera_sample(
+                                scene,
+                                &filter,
+                                (x, y),
+                                s,
+                                &mut sampler,
+                                &mut counter,
+                            );
                             let max_c = scene.settings.max_component;
                             if l.is_finite() {
                                 pixel.add(l, &lambda, weight, max_c);
@@ -234,6 +261,162 @@ pub fn render(
     stats.non_finite = non_finite.into_inner();
     stats.seconds = start.elapsed().as_secs_f64();
     (film, stats)
+}
+
+/// One camera sample of pixel `(x, y)` (full-image coordinates), its film position
+/// chosen by pbrt-v4's filter importance sampling: radiance, wavelengths, filter weight.
+#[inline(always)]
+fn camera_sample(
+    scene: &Scene,
+    filter: &FilterSampler,
+    (x, y): (u32, u32),
+    s: u32,
+    sampler: &mut Sampler,
+    counter: &mut RayCounter,
+) -> (SampledSpectrum, SampledWavelengths, f32) {
+    sampler.start_pixel_sample((x, y), s);
+    let (offset, weight) = filter.sample(sampler.get_pixel_2d());
+    let p_film = Vec2::new(x as f32 + 0.5, y as f32 + 0.5) + offset;
+    let (l, lambda) = trace(scene, p_film, sampler, counter);
+    (l, lambda, weight)
+}
+
+/// The radiance a camera ray through film position `p_film` brings, at the sample's
+/// wavelengths (the sampler is at the sample's first dimension after the film position).
+#[inline(always)]
+fn trace(
+    scene: &Scene,
+    p_film: Vec2,
+    sampler: &mut Sampler,
+    counter: &mut RayCounter,
+) -> (SampledSpectrum, SampledWavelengths) {
+    let time = sampler.get_1d();
+    let p_lens = sampler.get_2d();
+    let u_lambda = sampler.get_1d();
+    let mut lambda = match &scene.settings.spectral {
+        Some(sp) => sp.sample_wavelengths(u_lambda),
+        None => SampledWavelengths::sample_visible(u_lambda),
+    };
+    let cs = CameraSample {
+        p_film,
+        p_lens,
+        time,
+    };
+    // A ray the lens blocks is a sample of zero.
+    let l = match scene.camera.sample_ray(&cs, &mut lambda) {
+        Some(c) => {
+            // Direct calls, so path::li stays inlinable.
+            let l = match scene.settings.integrator {
+                IntegratorKind::Path => path::li(scene, c.ray, &mut lambda, sampler, counter),
+                IntegratorKind::VolPath => volpath::li(scene, c.ray, &mut lambda, sampler, counter),
+            };
+            l * (c.weight * scene.settings.exposure)
+        }
+        None => SampledSpectrum::splat(0.0),
+    };
+    (l, lambda)
+}
+
+/// Splatting: the filter and how far (in pixels) a sample's contributions reach beyond
+/// its own pixel.
+struct Splat {
+    filter: Filter,
+    margin: i64,
+    /// The pixel bounds' origin in the full image.
+    origin: (u32, u32),
+}
+
+/// One tile's splatted sums over the tile and its margin.
+#[derive(Default)]
+struct SplatTile {
+    /// Film coordinates of the buffer's first pixel (may be negative).
+    x0: i64,
+    y0: i64,
+    width: i64,
+    pixels: Vec<Pixel>,
+    /// Pixels of the tile itself (for progress).
+    samples: u64,
+}
+
+/// Samples `first..first + count` of every pixel of tile `(tx, ty)`, splatted.
+fn splat_tile(
+    scene: &Scene,
+    sp: &Splat,
+    (tx, ty): (u32, u32),
+    (w, h): (u32, u32),
+    first: u32,
+    count: u32,
+    opts: &RenderOptions,
+) -> (SplatTile, u64, RayCounter) {
+    let (x0, y0) = (tx * TILE, ty * TILE);
+    let (x1, y1) = ((x0 + TILE).min(w), (y0 + TILE).min(h));
+    let m = sp.margin;
+    let (bx0, by0) = (x0 as i64 - m, y0 as i64 - m);
+    let bw = (x1 - x0) as i64 + 2 * m;
+    let bh = (y1 - y0) as i64 + 2 * m;
+    let mut pixels = vec![Pixel::default(); (bw * bh) as usize];
+    let mut sampler = Sampler::new(scene.settings.sampler, opts.spp.max(1), opts.seed);
+    let mut counter = RayCounter::default();
+    let mut bad = 0u64;
+    let max_c = scene.settings.max_component;
+    let r = sp.filter.radius();
+    for y in y0..y1 {
+        for x in x0..x1 {
+            let (fx, fy) = (x + sp.origin.0, y + sp.origin.1);
+            for s in first..first + count {
+                sampler.start_pixel_sample((fx, fy), s);
+                let u = sampler.get_pixel_2d();
+                // Film coordinates of the sample within the pixel bounds' image.
+                let p = Vec2::new(x as f32 + u.x, y as f32 + u.y);
+                let (l, lambda) = trace(
+                    scene,
+                    p + Vec2::new(sp.origin.0 as f32, sp.origin.1 as f32),
+                    &mut sampler,
+                    &mut counter,
+                );
+                let rgb = if l.is_finite() {
+                    Some(crate::film::clamped_rgb(l, &lambda, max_c))
+                } else {
+                    bad += 1;
+                    None
+                };
+                let own = ((y as i64 - by0) * bw + (x as i64 - bx0)) as usize;
+                pixels[own].samples += 1;
+                let (ix0, ix1) = (
+                    (p.x - r.x - 0.5).ceil() as i64,
+                    (p.x + r.x - 0.5).floor() as i64,
+                );
+                let (iy0, iy1) = (
+                    (p.y - r.y - 0.5).ceil() as i64,
+                    (p.y + r.y - 0.5).floor() as i64,
+                );
+                for iy in iy0.max(by0)..=iy1.min(by0 + bh - 1) {
+                    for ix in ix0.max(bx0)..=ix1.min(bx0 + bw - 1) {
+                        let d = Vec2::new(ix as f32 + 0.5, iy as f32 + 0.5) - p;
+                        let wgt = sp.filter.eval(d);
+                        if wgt == 0.0 {
+                            continue;
+                        }
+                        let px = &mut pixels[((iy - by0) * bw + (ix - bx0)) as usize];
+                        if let Some(c) = rgb {
+                            for k in 0..3 {
+                                px.rgb_sum[k] += (c[k] * wgt) as f64;
+                            }
+                        }
+                        px.weight_sum += wgt as f64;
+                    }
+                }
+            }
+        }
+    }
+    let t = SplatTile {
+        x0: bx0,
+        y0: by0,
+        width: bw,
+        pixels,
+        samples: ((x1 - x0) * (y1 - y0)) as u64,
+    };
+    (t, bad, counter)
 }
 
 /// A tile's copy of the spectral film's bucket sums and weights (empty without one).

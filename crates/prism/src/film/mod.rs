@@ -1,7 +1,8 @@
 //! The film: per-pixel weighted sums of linear sRGB (pbrt-v4 `RGBFilm` with its default
 //! "cie1931" sensor: spectral radiance to XYZ by the colour matching functions, then to
-//! the output colour space). Samples never straddle pixels (the filter is importance
-//! sampled), so tiles write disjoint pixels.
+//! the output colour space). By default samples never straddle pixels (the filter is
+//! importance sampled), so tiles write disjoint pixels; with `splat` (render.rs) a
+//! sample adds to every pixel its filter reaches.
 
 pub mod filter;
 pub mod spectral;
@@ -32,16 +33,7 @@ impl Pixel {
         w: f32,
         max_component: f32,
     ) {
-        let mut rgb = sampled_to_linear_srgb(l, lambda);
-        if max_component.is_finite() {
-            // A uniform scale commutes with the colour-space matrix: scale by XYZ's maximum.
-            let xyz = linear_srgb_to_xyz(rgb);
-            let m = xyz[0].max(xyz[1]).max(xyz[2]);
-            if m > max_component {
-                let s = max_component / m;
-                rgb = rgb.map(|v| v * s);
-            }
-        }
+        let rgb = clamped_rgb(l, lambda, max_component);
         for c in 0..3 {
             self.rgb_sum[c] += (rgb[c] * w) as f64;
         }
@@ -63,6 +55,27 @@ impl Pixel {
         }
         self.rgb_sum.map(|v| (v / self.weight_sum) as f32)
     }
+}
+
+/// A sample's linear sRGB, scaled so its largest sensor (XYZ) component is at most
+/// `max_component` (pbrt-v4's maxcomponentvalue).
+#[inline]
+pub fn clamped_rgb(
+    l: SampledSpectrum,
+    lambda: &SampledWavelengths,
+    max_component: f32,
+) -> [f32; 3] {
+    let mut rgb = sampled_to_linear_srgb(l, lambda);
+    if max_component.is_finite() {
+        // A uniform scale commutes with the colour-space matrix: scale by XYZ's maximum.
+        let xyz = linear_srgb_to_xyz(rgb);
+        let m = xyz[0].max(xyz[1]).max(xyz[2]);
+        if m > max_component {
+            let s = max_component / m;
+            rgb = rgb.map(|v| v * s);
+        }
+    }
+    rgb
 }
 
 /// The image being rendered.

@@ -64,6 +64,9 @@ pub struct RenderSettings {
     pub max_component: f32,
     /// ISO / 100 * exposure time, pbrt-v4's imaging ratio.
     pub exposure: f32,
+    /// Mitsuba-style reconstruction (prism's `Film "rgb" "bool splat"`): every sample adds
+    /// to all pixels its filter reaches, instead of pbrt-v4's filter importance sampling.
+    pub splat: bool,
     /// `Film "spectral"`: wavelength buckets beside RGB (and uniform wavelength sampling).
     pub spectral: Option<SpectralFilmSettings>,
 }

@@ -50,6 +50,14 @@ impl Builder {
         let filename = PathBuf::from(film_params.get_one_string("filename", "pbrt.exr")?);
         let iso = film_params.get_one_float("iso", 100.0)?;
         let max_component = film_params.get_one_float("maxcomponentvalue", f32::INFINITY)?;
+        // prism extension: splat samples over the filter's footprint (Mitsuba's film).
+        let splat = film_params.get_one_bool("splat", false)?;
+        if splat && film_name == "spectral" {
+            return Err(SceneError::at(
+                &film_params.loc_of("splat").unwrap_or(film_loc.clone()),
+                "\"splat\" is for Film \"rgb\" only",
+            ));
+        }
         let sensor = film_params.get_one_string("sensor", "cie1931")?;
         if sensor != "cie1931" {
             return Err(self.unsupported(
@@ -377,6 +385,7 @@ impl Builder {
             regularize,
             volume_lights,
             max_component,
+            splat,
             exposure: exposure_time * iso / 100.0,
             spectral,
         };
