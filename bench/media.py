@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Participating media: prism's volpath against Mitsuba 3's volpath, for speed and error.
 
-usage: /work/.peers-venv/bin/python bench/media.py [--scenes cornell-fog smoke] [--spp 64]
+usage: PEERS_PYTHON=$V $V bench/media.py   (V: the peers' venv python, ../shared/peers/README.md)
+       [--scenes cornell-fog smoke] [--spp 64]
            [--ref-spp 512] [--runs 3] [--threads 2] [--res 256] [--no-build]
 
 Scenes:
@@ -18,6 +19,9 @@ Per scene, interleaved and best of --runs: prism's whole `prism render` process 
 llvm_ad_spectral's render call at --spp (Msamples/s = res^2 spp / s), the mean-luminance ratio
 of each 64-spp image to the reference, and the relMSE at equal time: prism is given Mitsuba's
 render time (`--time`) and both images are compared with the reference (compare.py's relMSE).
+prism renders each scene twice: as written (pbrt-v4's filter importance sampling, one pixel
+per sample) and with `Film "rgb" "bool splat" true` (Mitsuba's reconstruction, which the
+reference and Mitsuba's images use: a sample adds to every pixel its filter reaches).
 Prints a markdown table and one JSON line per scene.
 
 Grid conventions (checked in both renderers' sources): pbrt-v4's uniformgrid and Mitsuba's
@@ -316,23 +320,41 @@ def main():
         # Equal time: prism gets Mitsuba's render time, process start-up included.
         run_prism(scene_file, a, 1 << 20, w('prism-equal-time.exr'), seconds=tm)
         ce = compare(w('prism-equal-time.exr'), ref)
+        # The same with Mitsuba's reconstruction (prism's Film "bool splat"): samples
+        # splatted over the filter's footprint, so the error is measured on equal terms.
+        splat_file = w('splat.pbrt')
+        with open(scene_file) as f:
+            src = f.read()
+        if 'Film "rgb"' not in src:
+            sys.exit(f'{scene_file}: no Film "rgb" to splat')
+        with open(splat_file, 'w') as f:
+            f.write(src.replace('Film "rgb"', 'Film "rgb" "bool splat" true', 1))
+        splat_t = min(run_prism(splat_file, a, a.spp, w('prism-splat.exr')) for _ in range(a.runs))
+        cs = compare(w('prism-splat.exr'), ref)
+        run_prism(splat_file, a, 1 << 20, w('prism-splat-equal-time.exr'), seconds=tm)
+        cse = compare(w('prism-splat-equal-time.exr'), ref)
         n = a.res * a.res * a.spp / 1e6
         row = {'scene': scene, 'prism_s': tp, 'mitsuba_s': tm, 'prism_msps': n / tp,
                'mitsuba_msps': n / tm, 'ratio': tm / tp,
                'prism_lum_ratio': cp['lum_ratio'], 'mitsuba_lum_ratio': cm['lum_ratio'],
                'prism_relmse_equal_spp': cp['relmse'], 'mitsuba_relmse': cm['relmse'],
-               'prism_relmse_equal_time': ce['relmse'], 'prism_runs': prism_t,
+               'prism_relmse_equal_time': ce['relmse'],
+               'prism_splat_msps': n / splat_t, 'prism_splat_lum_ratio': cs['lum_ratio'],
+               'prism_splat_relmse_equal_spp': cs['relmse'],
+               'prism_splat_relmse_equal_time': cse['relmse'], 'prism_runs': prism_t,
                'mitsuba_runs': mitsuba_t}
         rows.append(row)
         print(json.dumps(row), flush=True)
     print('\n| scene | prism Msamples/s | Mitsuba llvm Msamples/s | ratio | prism lum/ref | '
-          'Mitsuba lum/ref | relMSE equal spp (prism / Mitsuba) | prism relMSE at Mitsuba\'s time |')
+          'Mitsuba lum/ref | relMSE equal spp (prism / prism splat / Mitsuba) | '
+          'relMSE at Mitsuba\'s time (prism / prism splat) |')
     print('|---|---|---|---|---|---|---|---|')
     for r in rows:
         print(f'| {r["scene"]} | {r["prism_msps"]:.3f} | {r["mitsuba_msps"]:.3f} | '
               f'{r["ratio"]:.3f} | {r["prism_lum_ratio"]:.4f} | {r["mitsuba_lum_ratio"]:.4f} | '
-              f'{r["prism_relmse_equal_spp"]:.3e} / {r["mitsuba_relmse"]:.3e} | '
-              f'{r["prism_relmse_equal_time"]:.3e} |')
+              f'{r["prism_relmse_equal_spp"]:.3e} / {r["prism_splat_relmse_equal_spp"]:.3e} / '
+              f'{r["mitsuba_relmse"]:.3e} | '
+              f'{r["prism_relmse_equal_time"]:.3e} / {r["prism_splat_relmse_equal_time"]:.3e} |')
 
 
 if __name__ == '__main__':
