@@ -145,3 +145,49 @@ fn each_reader_rejects_the_other_format_by_name() {
         .to_string();
     assert!(e.contains("linear.nvdb") && e.contains("NanoVDB"), "{e}");
 }
+
+/// The same field written by the OpenVDB and NanoVDB tools themselves (fixtures/volume/
+/// tools/, made by OpenVDB 10.0.1 and nanovdb_convert 32.4.2; see its README): prism's
+/// readers give the field's values, from OpenVDB's own BLOSC-compressed file and from
+/// NanoVDB's ZIP, BLOSC and 16-bit quantised files.
+#[test]
+fn files_written_by_the_vdb_libraries_read_as_their_field() {
+    let dir = |name: &str| fixture(&format!("tools/{name}"));
+    let check =
+        |what: &str, d: &prism::volume::NanoVdbGrid, t: &prism::volume::NanoVdbGrid, tol: f32| {
+            assert_eq!(d.index_bbox(), (IVec3::ZERO, IVec3::splat(15)), "{what}");
+            for p in inner_points(500) {
+                let (got, want) = (d.density(p), field_at_world(p));
+                assert!(
+                    (got - want).abs() <= tol * want.abs().max(1.0),
+                    "{what} at {p}: {got} vs {want}"
+                );
+            }
+            // Temperature 1000 + 10 i at voxel centres (index i at world 1 + 0.1 i).
+            for i in 0..16 {
+                let p = Vec3::new(1.0 + 0.1 * i as f32, 2.7, 3.4);
+                let want = 1000.0 + 10.0 * i as f32;
+                assert!(
+                    (t.sample_world(p) - want).abs() <= tol * want,
+                    "{what} temperature at {p}"
+                );
+            }
+        };
+    let v = VdbFile::open(dir("openvdb10.vdb")).unwrap();
+    let (d, t) = (
+        v.float_grid("density").unwrap(),
+        v.float_grid("temperature").unwrap(),
+    );
+    check("openvdb10.vdb", &d, &t, 1e-5);
+    for (name, tol) in [
+        ("nanovdb_zip.nvdb", 1e-5),
+        ("nanovdb_blosc.nvdb", 1e-5),
+        // 16-bit quantisation over the grid's value range (about 13 for the density).
+        ("nanovdb_fp16.nvdb", 1e-3),
+    ] {
+        let f = NanoVdbFile::open(dir(name)).unwrap();
+        let d = f.float_grid("density").unwrap();
+        let t = f.float_grid_if_present("temperature").unwrap().unwrap();
+        check(name, &d, &t, tol);
+    }
+}
