@@ -317,6 +317,9 @@ fn trace(
     (l, lambda)
 }
 
+/// The most pixels along an axis one sample splats to.
+pub const MAX_SPLAT: usize = 32;
+
 /// Splatting: the filter and how far (in pixels) a sample's contributions reach beyond
 /// its own pixel.
 struct Splat {
@@ -382,18 +385,27 @@ fn splat_tile(
                 };
                 let own = ((y as i64 - by0) * bw + (x as i64 - bx0)) as usize;
                 pixels[own].samples += 1;
-                let (ix0, ix1) = (
-                    (p.x - r.x - 0.5).ceil() as i64,
-                    (p.x + r.x - 0.5).floor() as i64,
-                );
-                let (iy0, iy1) = (
-                    (p.y - r.y - 0.5).ceil() as i64,
-                    (p.y + r.y - 0.5).floor() as i64,
-                );
-                for iy in iy0.max(by0)..=iy1.min(by0 + bh - 1) {
-                    for ix in ix0.max(bx0)..=ix1.min(bx0 + bw - 1) {
-                        let d = Vec2::new(ix as f32 + 0.5, iy as f32 + 0.5) - p;
-                        let wgt = sp.filter.eval(d);
+                let ix0 = ((p.x - r.x - 0.5).ceil() as i64).max(bx0);
+                let ix1 = ((p.x + r.x - 0.5).floor() as i64).min(bx0 + bw - 1);
+                let iy0 = ((p.y - r.y - 0.5).ceil() as i64).max(by0);
+                let iy1 = ((p.y + r.y - 0.5).floor() as i64).min(by0 + bh - 1);
+                // Every filter here is separable: its weights per column and per row (the
+                // builder keeps splatting filters within MAX_SPLAT pixels).
+                let mut wx = [0.0f32; MAX_SPLAT];
+                let mut wy = [0.0f32; MAX_SPLAT];
+                let nx = ((ix1 - ix0 + 1).max(0) as usize).min(MAX_SPLAT);
+                let ny = ((iy1 - iy0 + 1).max(0) as usize).min(MAX_SPLAT);
+                for (k, w) in wx.iter_mut().enumerate().take(nx) {
+                    *w = sp.filter.eval_axis(0, (ix0 + k as i64) as f32 + 0.5 - p.x);
+                }
+                for (k, w) in wy.iter_mut().enumerate().take(ny) {
+                    *w = sp.filter.eval_axis(1, (iy0 + k as i64) as f32 + 0.5 - p.y);
+                }
+                for (ky, &wyk) in wy.iter().enumerate().take(ny) {
+                    let iy = iy0 + ky as i64;
+                    for (kx, &wxk) in wx.iter().enumerate().take(nx) {
+                        let ix = ix0 + kx as i64;
+                        let wgt = wxk * wyk;
                         if wgt == 0.0 {
                             continue;
                         }

@@ -370,6 +370,15 @@ impl Builder {
                 ))
             }
         }
+        if splat && filter.radius().max_element() > (crate::render::MAX_SPLAT / 2 - 1) as f32 {
+            return Err(SceneError::at(
+                &film_loc,
+                format!(
+                    "\"splat\" takes pixel filters of radius up to {} pixels",
+                    crate::render::MAX_SPLAT / 2 - 1
+                ),
+            ));
+        }
         self.check_unused(&i_params, &format!("Integrator \"{i_name}\""))?;
 
         let settings = RenderSettings {
