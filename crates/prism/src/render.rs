@@ -127,119 +127,107 @@ pub fn render(
                     f.samples += p.samples;
                 }
             }
-            if interrupted.load(Ordering::Relaxed) {
-                stats.interrupted = true;
-                break;
-            }
-            first += count;
-            stats.spp_done = first;
-            pass = (pass * 2).min(16);
-            if let Some(limit) = opts.time_limit {
-                if start.elapsed() >= limit {
-                    break;
-                }
-            }
-            continue;
-        }
-        let results: Vec<((u32, u32), Vec<Pixel>, Buckets)> = tiles
-            .par_iter()
-            .map(|&(tx, ty)| {
-                let x0 = tx * TILE;
-                let y0 = ty * TILE;
-                let x1 = (x0 + TILE).min(w);
-                let y1 = (y0 + TILE).min(h);
-                let mut px = Vec::with_capacity(((x1 - x0) * (y1 - y0)) as usize);
-                let mut buckets = Buckets::default();
-                for y in y0..y1 {
-                    for x in x0..x1 {
-                        let i = (y * w + x) as usize;
-                        px.push(film.pixels[i]);
-                        if let Some(sb) = &film.spectral {
-                            buckets
-                                .sums
-                                .extend_from_slice(&sb.sums[i * nb..(i + 1) * nb]);
-                            buckets
-                                .weights
-                                .extend_from_slice(&sb.weights[i * nb..(i + 1) * nb]);
+        } else {
+            let results: Vec<((u32, u32), Vec<Pixel>, Buckets)> = tiles
+                .par_iter()
+                .map(|&(tx, ty)| {
+                    let x0 = tx * TILE;
+                    let y0 = ty * TILE;
+                    let x1 = (x0 + TILE).min(w);
+                    let y1 = (y0 + TILE).min(h);
+                    let mut px = Vec::with_capacity(((x1 - x0) * (y1 - y0)) as usize);
+                    let mut buckets = Buckets::default();
+                    for y in y0..y1 {
+                        for x in x0..x1 {
+                            let i = (y * w + x) as usize;
+                            px.push(film.pixels[i]);
+                            if let Some(sb) = &film.spectral {
+                                buckets
+                                    .sums
+                                    .extend_from_slice(&sb.sums[i * nb..(i + 1) * nb]);
+                                buckets
+                                    .weights
+                                    .extend_from_slice(&sb.weights[i * nb..(i + 1) * nb]);
+                            }
                         }
                     }
-                }
-                if cancel.load(Ordering::Relaxed) {
-                    interrupted.store(true, Ordering::Relaxed);
-                    return ((tx, ty), px, buckets);
-                }
-                let mut sampler = Sampler::new(scene.settings.sampler, spp, opts.seed);
-                let mut counter = RayCounter::default();
-                let mut bad = 0u64;
-                let mut k = 0;
-                for y in y0..y1 {
-                    for x in x0..x1 {
-                        let pixel = &mut px[k];
-                        let bk = k * nb..(k + 1) * nb;
-                        k += 1;
-                        for s in first..first + count {
-                            let (x, y) = (x + bx, y + by);
-                            let (l, lambda, weight) = camera_sample(
-                                scene,
-                                &filter,
-                                (x, y),
-                                s,
-                                &mut sampler,
-                                &mut counter,
-                            );
-                            let max_c = scene.settings.max_component;
-                            if l.is_finite() {
-                                pixel.add(l, &lambda, weight, max_c);
-                                if let Some(sp) = &spectral {
-                                    SpectralBuckets::add(
-                                        sp,
-                                        &mut buckets.sums[bk.clone()],
-                                        &mut buckets.weights[bk.clone()],
-                                        l,
-                                        &lambda,
-                                        weight,
-                                        max_c,
-                                    );
-                                }
-                            } else {
-                                bad += 1;
-                                pixel.add_dropped(weight);
-                                if let Some(sp) = &spectral {
-                                    SpectralBuckets::add_dropped(
-                                        sp,
-                                        &mut buckets.weights[bk.clone()],
-                                        &lambda,
-                                        weight,
-                                    );
+                    if cancel.load(Ordering::Relaxed) {
+                        interrupted.store(true, Ordering::Relaxed);
+                        return ((tx, ty), px, buckets);
+                    }
+                    let mut sampler = Sampler::new(scene.settings.sampler, spp, opts.seed);
+                    let mut counter = RayCounter::default();
+                    let mut bad = 0u64;
+                    let mut k = 0;
+                    for y in y0..y1 {
+                        for x in x0..x1 {
+                            let pixel = &mut px[k];
+                            let bk = k * nb..(k + 1) * nb;
+                            k += 1;
+                            for s in first..first + count {
+                                let (x, y) = (x + bx, y + by);
+                                let (l, lambda, weight) = camera_sample(
+                                    scene,
+                                    &filter,
+                                    (x, y),
+                                    s,
+                                    &mut sampler,
+                                    &mut counter,
+                                );
+                                let max_c = scene.settings.max_component;
+                                if l.is_finite() {
+                                    pixel.add(l, &lambda, weight, max_c);
+                                    if let Some(sp) = &spectral {
+                                        SpectralBuckets::add(
+                                            sp,
+                                            &mut buckets.sums[bk.clone()],
+                                            &mut buckets.weights[bk.clone()],
+                                            l,
+                                            &lambda,
+                                            weight,
+                                            max_c,
+                                        );
+                                    }
+                                } else {
+                                    bad += 1;
+                                    pixel.add_dropped(weight);
+                                    if let Some(sp) = &spectral {
+                                        SpectralBuckets::add_dropped(
+                                            sp,
+                                            &mut buckets.weights[bk.clone()],
+                                            &lambda,
+                                            weight,
+                                        );
+                                    }
                                 }
                             }
                         }
                     }
-                }
-                non_finite.fetch_add(bad, Ordering::Relaxed);
-                rays.lock().expect("ray counter").add(&counter);
-                let n = done.fetch_add(px.len() as u64 * count as u64, Ordering::Relaxed)
-                    + px.len() as u64 * count as u64;
-                progress.update(n, total);
-                ((tx, ty), px, buckets)
-            })
-            .collect();
-        for ((tx, ty), px, buckets) in results {
-            let x0 = tx * TILE;
-            let y0 = ty * TILE;
-            let x1 = (x0 + TILE).min(w);
-            let mut k = 0;
-            for y in y0..(y0 + TILE).min(h) {
-                for x in x0..x1 {
-                    let i = (y * w + x) as usize;
-                    film.pixels[i] = px[k];
-                    if let Some(sb) = &mut film.spectral {
-                        sb.sums[i * nb..(i + 1) * nb]
-                            .copy_from_slice(&buckets.sums[k * nb..(k + 1) * nb]);
-                        sb.weights[i * nb..(i + 1) * nb]
-                            .copy_from_slice(&buckets.weights[k * nb..(k + 1) * nb]);
+                    non_finite.fetch_add(bad, Ordering::Relaxed);
+                    rays.lock().expect("ray counter").add(&counter);
+                    let n = done.fetch_add(px.len() as u64 * count as u64, Ordering::Relaxed)
+                        + px.len() as u64 * count as u64;
+                    progress.update(n, total);
+                    ((tx, ty), px, buckets)
+                })
+                .collect();
+            for ((tx, ty), px, buckets) in results {
+                let x0 = tx * TILE;
+                let y0 = ty * TILE;
+                let x1 = (x0 + TILE).min(w);
+                let mut k = 0;
+                for y in y0..(y0 + TILE).min(h) {
+                    for x in x0..x1 {
+                        let i = (y * w + x) as usize;
+                        film.pixels[i] = px[k];
+                        if let Some(sb) = &mut film.spectral {
+                            sb.sums[i * nb..(i + 1) * nb]
+                                .copy_from_slice(&buckets.sums[k * nb..(k + 1) * nb]);
+                            sb.weights[i * nb..(i + 1) * nb]
+                                .copy_from_slice(&buckets.weights[k * nb..(k + 1) * nb]);
+                        }
+                        k += 1;
                     }
-                    k += 1;
                 }
             }
         }
