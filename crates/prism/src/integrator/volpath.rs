@@ -77,9 +77,9 @@ pub fn li(
         rays.camera_or_bounce += 1;
         // In a medium the walk's random numbers come first: a homogeneous medium then
         // tells where the walk ends at the latest, and surfaces beyond do not matter.
-        let sampled_medium = scene.medium(medium).and_then(|m| m.at_wavelengths(lambda));
-        let walk = scene.medium(medium).map(|m| {
-            let m = sampled_medium.as_ref().unwrap_or(m);
+        let mut slot = None;
+        let current = medium_at(scene, medium, lambda, &mut slot);
+        let walk = current.map(|m| {
             let h0 = sampler.get_1d().to_bits() as u64;
             let h1 = sampler.get_1d().to_bits() as u64;
             let u = sampler.get_1d();
@@ -298,7 +298,7 @@ pub fn li(
             l += sample_ld(
                 scene,
                 &scatter,
-                (medium, sampled_medium.as_ref().or(scene.medium(medium))),
+                (medium, current),
                 ray.time,
                 beta,
                 r_u,
@@ -465,20 +465,11 @@ fn sample_ld(
             ShadowHit::Surface(s) if is_interface(scene, &s) => Some(s),
             ShadowHit::Surface(_) => return SampledSpectrum::ZERO,
         };
-        let sampled;
+        let mut slot = None;
         let m = if ray_medium == medium && current.is_some() {
             current
         } else {
-            match scene.medium(ray_medium) {
-                Some(m) => match m.at_wavelengths(lambda) {
-                    Some(s) => {
-                        sampled = s;
-                        Some(&sampled)
-                    }
-                    None => Some(m),
-                },
-                None => None,
-            }
+            medium_at(scene, ray_medium, lambda, &mut slot)
         };
         if let Some(m) = m {
             // The medium's stretch: from the true start to the next surface, or to the
@@ -604,6 +595,20 @@ fn volume_light_pdf(scene: &Scene, medium: MediumId, p_ref: Vec3, p: Vec3) -> Op
         return None;
     };
     Some(scene.light_sampler.pmf(li as usize) * vl.pdf_point(p) * (p - p_ref).length_squared())
+}
+
+/// Medium `id` at the path's wavelengths: a homogeneous medium evaluated once into
+/// `slot` (`Medium::at_wavelengths`), any other as the scene holds it; None for vacuum.
+#[inline]
+fn medium_at<'a>(
+    scene: &'a Scene,
+    id: MediumId,
+    lambda: &SampledWavelengths,
+    slot: &'a mut Option<Medium>,
+) -> Option<&'a Medium> {
+    let m = scene.medium(id)?;
+    *slot = m.at_wavelengths(lambda);
+    Some(slot.as_ref().unwrap_or(m))
 }
 
 /// The majorant at `p` of a medium, for a ray through it along `d`.
