@@ -317,7 +317,15 @@ fn image_infinite_light_on_a_diffuse_plane() {
         let (mut by_light, mut by_bsdf) = (vec![], vec![]);
         for _ in 0..1_000_000 {
             let u = Vec2::new(rng.uniform(), rng.uniform());
-            let ls = light.sample_li(&scene.shapes, Vec3::ZERO, u, &lambda, false, 0.0);
+            let ls = light.sample_li(
+                &scene.shapes,
+                Vec3::ZERO,
+                Vec3::ZERO,
+                u,
+                &lambda,
+                false,
+                0.0,
+            );
             by_light.push(match ls {
                 Some(s) => s.l.average() as f64 * n.dot(s.wi).max(0.0) as f64 / s.pdf as f64,
                 None => 0.0,

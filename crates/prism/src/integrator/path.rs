@@ -17,6 +17,8 @@ use glam::Vec3;
 #[derive(Clone, Copy)]
 struct PrevVertex {
     p: Vec3,
+    /// Shading normal there, which light sampling from it followed.
+    n: Vec3,
     /// BSDF-sampling density of the direction that led here.
     pdf_bsdf: f32,
     specular: bool,
@@ -39,6 +41,7 @@ pub fn li(
     let mut ray = ray;
     let mut prev = PrevVertex {
         p: ray.o,
+        n: Vec3::ZERO,
         pdf_bsdf: 1.0,
         specular: true,
     };
@@ -60,7 +63,7 @@ pub fn li(
                     l += beta * le;
                 } else {
                     let pdf_light = scene.light_sampler.pmf(li as usize)
-                        * light.pdf_li(&scene.shapes, prev.p, si.hit.p, si.hit.n, ray.time);
+                        * light.pdf_li(&scene.shapes, prev.p, prev.n, si.hit.p, si.hit.n, ray.time);
                     l += beta * le * power_heuristic(1.0, prev.pdf_bsdf, 1.0, pdf_light);
                 }
             }
@@ -120,6 +123,7 @@ pub fn li(
         }
         prev = PrevVertex {
             p: si.hit.p,
+            n: si.hit.ns,
             pdf_bsdf,
             specular: bs.is_specular(),
         };
@@ -202,7 +206,7 @@ fn sample_ld(
         return SampledSpectrum::ZERO;
     };
     let light = &scene.lights[li];
-    let Some(ls) = light.sample_li(&scene.shapes, p_ref, u, lambda, true, time) else {
+    let Some(ls) = light.sample_li(&scene.shapes, p_ref, si.hit.ns, u, lambda, true, time) else {
         return SampledSpectrum::ZERO;
     };
     let (f, p_b, cos) = bsdf.eval_with_local_wo(wo, ls.wi, TransportMode::Radiance);

@@ -31,6 +31,8 @@ const MAX_INTERFACE_CROSSINGS: u32 = 256;
 #[derive(Clone, Copy)]
 struct PrevVertex {
     p: Vec3,
+    /// Shading normal there (zero in a medium), which light sampling from it followed.
+    n: Vec3,
 }
 
 /// How a light sample's scattering is evaluated: by a BSDF at a surface or by the
@@ -71,7 +73,10 @@ pub fn li(
     let mut depth = 0u32;
     let mut ray = ray;
     let mut medium = scene.camera_medium;
-    let mut prev = PrevVertex { p: ray.o };
+    let mut prev = PrevVertex {
+        p: ray.o,
+        n: Vec3::ZERO,
+    };
 
     loop {
         rays.camera_or_bounce += 1;
@@ -170,7 +175,10 @@ pub fn li(
                         }
                         beta *= ps.p / ps.pdf;
                         r_l = r_u / ps.pdf;
-                        prev = PrevVertex { p: c.p };
+                        prev = PrevVertex {
+                            p: c.p,
+                            n: Vec3::ZERO,
+                        };
                         scattered = true;
                         ray = Ray {
                             o: c.p,
@@ -252,7 +260,7 @@ pub fn li(
                     l += beta * le / r_u.average();
                 } else {
                     let pdf_light = scene.light_sampler.pmf(li as usize)
-                        * light.pdf_li(&scene.shapes, prev.p, si.hit.p, si.hit.n, ray.time);
+                        * light.pdf_li(&scene.shapes, prev.p, prev.n, si.hit.p, si.hit.n, ray.time);
                     let r_l = r_l * pdf_light;
                     l += beta * le / (r_u + r_l).average();
                 }
@@ -331,7 +339,10 @@ pub fn li(
         if bs.is_transmission() {
             eta_scale *= bs.eta * bs.eta;
         }
-        prev = PrevVertex { p: si.hit.p };
+        prev = PrevVertex {
+            p: si.hit.p,
+            n: si.hit.ns,
+        };
         medium = si.media.medium_towards(si.hit.n, bs.wi, medium);
         ray = Ray {
             o: offset_ray_origin(si.hit.p, si.hit.n, bs.wi),
@@ -374,18 +385,19 @@ fn sample_ld(
 ) -> SampledSpectrum {
     let ul = sampler.get_1d();
     let u = sampler.get_2d();
-    let p_ref = match *scatter {
+    let (p_ref, n_ref) = match *scatter {
         Scatter::Surface { si, flags, .. } => {
             // The reference point sits on the side the light may arrive from.
-            if flags.is_reflective() && !flags.is_transmissive() {
+            let p = if flags.is_reflective() && !flags.is_transmissive() {
                 offset_ray_origin(si.hit.p, si.hit.n, si.wo)
             } else if flags.is_transmissive() && !flags.is_reflective() {
                 offset_ray_origin(si.hit.p, si.hit.n, -si.wo)
             } else {
                 si.hit.p
-            }
+            };
+            (p, si.hit.ns)
         }
-        Scatter::Medium { p, .. } => p,
+        Scatter::Medium { p, .. } => (p, Vec3::ZERO),
     };
     let Some((li, pmf)) = scene.light_sampler.sample(ul) else {
         return SampledSpectrum::ZERO;
@@ -399,7 +411,7 @@ fn sample_ld(
         // Emission beyond the last bounce is not counted by paths either.
         Some(_) if !volume_ok => return SampledSpectrum::ZERO,
         Some(vl) => sample_volume_light(scene, vl, p_ref, [u.x, u.y, sampler.get_1d()], lambda),
-        None => light.sample_li(&scene.shapes, p_ref, u, lambda, true, time),
+        None => light.sample_li(&scene.shapes, p_ref, n_ref, u, lambda, true, time),
     };
     let Some(ls) = ls else {
         return SampledSpectrum::ZERO;

@@ -155,7 +155,8 @@ impl Light {
         }
     }
 
-    /// Samples incident radiance at `p_ref`. With `allow_incomplete_pdf` (pbrt-v4's
+    /// Samples incident radiance at `p_ref`, a point with shading normal `n_ref` on a
+    /// surface or in a medium (`n_ref` zero), which a triangle's sampling follows. With `allow_incomplete_pdf` (pbrt-v4's
     /// flag for sampling combined with BSDF sampling by MIS) infinite lights may leave
     /// out directions BSDF sampling finds well. Moving lights are where they are at
     /// `time`.
@@ -165,6 +166,7 @@ impl Light {
         &self,
         shapes: &Shapes,
         p_ref: Vec3,
+        n_ref: Vec3,
         u: Vec2,
         lambda: &SampledWavelengths,
         allow_incomplete_pdf: bool,
@@ -181,13 +183,15 @@ impl Light {
             Light::Volume(_) => None,
             Light::DiffuseArea(al) => {
                 let ss = match al.flat_triangle {
-                    Some(([p0, p1, p2], n)) => {
-                        let b = crate::sampling::warp::sample_uniform_triangle(u);
-                        let p = p0 * b[0] + p1 * b[1] + p2 * b[2];
-                        let pdf = uniform_area_pdf_to_solid_angle(p_ref, p, n, al.area);
+                    Some((v, n)) => {
+                        let (b, pdf) = crate::shape::sample_triangle_from(&v, p_ref, n_ref, u)?;
+                        let p = v[0] * b[0] + v[1] * b[1] + v[2] * b[2];
+                        let pdf = pdf.unwrap_or_else(|| {
+                            uniform_area_pdf_to_solid_angle(p_ref, p, n, al.area)
+                        });
                         crate::shape::ShapeSample { p, n, pdf }
                     }
-                    None => shapes.sample_from(al.shape, p_ref, u)?,
+                    None => shapes.sample_from(al.shape, p_ref, n_ref, u)?,
                 };
                 if ss.pdf == 0.0 || !ss.pdf.is_finite() {
                     return None;
@@ -211,13 +215,14 @@ impl Light {
         }
     }
 
-    /// Solid-angle density of `sample_li` at `p_ref` for the light point `p_light`, found
-    /// by a ray at `time`.
+    /// Solid-angle density of `sample_li` at `p_ref` (shading normal `n_ref`) for the
+    /// light point `p_light`, found by a ray at `time`.
     #[inline]
     pub fn pdf_li(
         &self,
         shapes: &Shapes,
         p_ref: Vec3,
+        n_ref: Vec3,
         p_light: Vec3,
         n_light: Vec3,
         time: f32,
@@ -231,12 +236,13 @@ impl Light {
             | Light::UniformInfinite(_)
             | Light::ImageInfinite(_)
             | Light::Volume(_) => 0.0,
-            Light::DiffuseArea(al) => match al.shape {
-                // A triangle is sampled uniformly by area: convert with the stored area.
-                ShapeRef::Triangle { .. } => {
-                    uniform_area_pdf_to_solid_angle(p_ref, p_light, n_light, al.area)
+            Light::DiffuseArea(al) => match al.flat_triangle {
+                Some((v, _)) => {
+                    crate::shape::triangle_pdf_from(&v, p_ref, n_ref).unwrap_or_else(|| {
+                        uniform_area_pdf_to_solid_angle(p_ref, p_light, n_light, al.area)
+                    })
                 }
-                _ => shapes.pdf_from(al.shape, p_ref, p_light, n_light),
+                None => shapes.pdf_from(al.shape, p_ref, n_ref, p_light, n_light),
             },
         }
     }

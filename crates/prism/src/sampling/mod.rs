@@ -5,6 +5,7 @@ pub mod distrib;
 pub mod piecewise2d;
 pub mod rng;
 pub mod sampler;
+pub mod spherical;
 pub mod warp;
 
 pub use distrib::{Distribution1D, InverseCdfTable};

@@ -22,7 +22,7 @@ pub use sphere::Sphere;
 pub use triangle::{TriangleMesh, WatertightRay};
 
 use crate::geometry::{Bounds3, Ray};
-use crate::sampling::warp;
+use crate::sampling::{spherical, warp};
 use glam::{Vec2, Vec3};
 use std::f32::consts::PI;
 
@@ -60,6 +60,61 @@ pub fn uniform_area_pdf_to_solid_angle(p_ref: Vec3, p: Vec3, n: Vec3, area: f32)
         return 0.0;
     }
     d2 * d2.sqrt() / (n_dot * area)
+}
+
+/// Solid angles (sr) between which a triangle may be sampled by the spherical triangle
+/// it subtends (pbrt-v4's `Triangle::MinSphericalSampleArea`, `MaxSphericalSampleArea`):
+/// below, area sampling is already near-optimal and the spherical construction loses
+/// precision in f32; above, the reference point is almost in the triangle's plane.
+pub const MIN_SPHERICAL_SAMPLE_AREA: f32 = 3e-4;
+pub const MAX_SPHERICAL_SAMPLE_AREA: f32 = 6.22;
+
+/// The spherical triangle `v` subtends at `p_ref` if it is to be sampled by solid angle:
+/// from a point in a medium (`n_ref` zero) within pbrt-v4's stable range of solid
+/// angles. From a surface a triangle is sampled by area.
+///
+/// pbrt-v4 samples by solid angle from surfaces too, with a bilinear approximation of
+/// the receiver's cosine in front. Measured on the Cornell box (docs/design.md, "Light
+/// sampling") that gains 3% in relMSE at equal samples and costs 40% in render time:
+/// at a surface the cosine tempers the 1/r^2 that area sampling leaves in the estimate,
+/// and the light's own cosine cancels against it. A point in a medium has no such
+/// factor, so a scattering point near a light sees the full 1/r^2 variance; there solid
+/// angle sampling lowers cornell-fog's relMSE by a quarter for 7% more time.
+#[inline]
+fn spherical_from(v: &[Vec3; 3], p_ref: Vec3, n_ref: Vec3) -> Option<spherical::SphericalTriangle> {
+    if n_ref != Vec3::ZERO {
+        return None;
+    }
+    spherical::SphericalTriangle::new(v, p_ref)
+        .filter(|t| (MIN_SPHERICAL_SAMPLE_AREA..=MAX_SPHERICAL_SAMPLE_AREA).contains(&t.area))
+}
+
+/// A point on the triangle `v` for lighting `p_ref` (shading normal `n_ref` on a
+/// surface, zero in a medium): see `spherical_from` for the choice of solid-angle or
+/// area sampling. Returns the barycentrics and, when sampled by solid angle, that
+/// density (`None`: convert 1 / area).
+#[inline]
+pub fn sample_triangle_from(
+    v: &[Vec3; 3],
+    p_ref: Vec3,
+    n_ref: Vec3,
+    u: Vec2,
+) -> Option<([f32; 3], Option<f32>)> {
+    let Some(t) = spherical_from(v, p_ref, n_ref) else {
+        return Some((warp::sample_uniform_triangle(u), None));
+    };
+    let w = t.sample(u)?;
+    Some((
+        spherical::barycentrics_along(v, p_ref, w),
+        Some(1.0 / t.area),
+    ))
+}
+
+/// Solid-angle density of `sample_triangle_from` at `p_ref` for a point of the
+/// triangle, or `None` where it samples by area (the caller converts 1 / area).
+#[inline]
+pub fn triangle_pdf_from(v: &[Vec3; 3], p_ref: Vec3, n_ref: Vec3) -> Option<f32> {
+    spherical_from(v, p_ref, n_ref).map(|t| 1.0 / t.area)
 }
 
 /// Azimuth in [0, 2 pi) of an object-space point about the z axis.
@@ -221,13 +276,24 @@ impl Shapes {
         }
     }
 
-    /// A point on `s` for illuminating `p_ref`, with its solid-angle density at `p_ref`.
+    /// A point on `s` for illuminating `p_ref` (shading normal `n_ref` at a surface,
+    /// zero in a medium), with its solid-angle density at `p_ref`.
     #[inline]
-    pub fn sample_from(&self, s: ShapeRef, p_ref: Vec3, u: Vec2) -> Option<ShapeSample> {
+    pub fn sample_from(
+        &self,
+        s: ShapeRef,
+        p_ref: Vec3,
+        n_ref: Vec3,
+        u: Vec2,
+    ) -> Option<ShapeSample> {
         match s {
-            ShapeRef::Triangle { .. } => {
-                let ss = self.sample_area(s, u)?;
-                let pdf = uniform_area_pdf_to_solid_angle(p_ref, ss.p, ss.n, 1.0 / ss.pdf);
+            ShapeRef::Triangle { mesh, tri } => {
+                let v = self.meshes[mesh as usize].vertices(tri as usize);
+                let (b, pdf) = sample_triangle_from(&v, p_ref, n_ref, u)?;
+                let ss = self.triangle_point(mesh, tri, b)?;
+                let pdf = pdf.unwrap_or_else(|| {
+                    uniform_area_pdf_to_solid_angle(p_ref, ss.p, ss.n, 1.0 / ss.pdf)
+                });
                 (pdf > 0.0).then_some(ShapeSample { pdf, ..ss })
             }
             ShapeRef::Analytic(i) => self.analytic[i as usize].sample_from(p_ref, u),
@@ -240,50 +306,57 @@ impl Shapes {
     pub fn sample_area(&self, s: ShapeRef, u: Vec2) -> Option<ShapeSample> {
         match s {
             ShapeRef::Triangle { mesh, tri } => {
-                let m = &self.meshes[mesh as usize];
-                let [p0, p1, p2] = m.vertices(tri as usize);
-                let b = warp::sample_uniform_triangle(u);
-                let mut n = (p0 - p2).cross(p1 - p2);
-                let area2 = n.length();
-                if area2 == 0.0 {
-                    return None;
-                }
-                n /= area2;
-                if m.flip_normals {
-                    n = -n;
-                }
-                if !m.n.is_empty() {
-                    let i = &m.indices[3 * tri as usize..3 * tri as usize + 3];
-                    let ns = m.n[i[0] as usize] * b[0]
-                        + m.n[i[1] as usize] * b[1]
-                        + m.n[i[2] as usize] * b[2];
-                    if n.dot(ns) < 0.0 {
-                        n = -n;
-                    }
-                }
-                Some(ShapeSample {
-                    p: p0 * b[0] + p1 * b[1] + p2 * b[2],
-                    n,
-                    pdf: 2.0 / area2,
-                })
+                self.triangle_point(mesh, tri, warp::sample_uniform_triangle(u))
             }
             ShapeRef::Analytic(i) => Some(self.analytic[i as usize].sample_area(u)),
         }
     }
 
-    /// Solid-angle density of `sample_from` at `p_ref` for the point `p` with normal `n`
-    /// found by a ray.
+    /// Solid-angle density of `sample_from` at `p_ref` (shading normal `n_ref`) for the
+    /// point `p` with normal `n` found by a ray.
     #[inline]
-    pub fn pdf_from(&self, s: ShapeRef, p_ref: Vec3, p: Vec3, n: Vec3) -> f32 {
+    pub fn pdf_from(&self, s: ShapeRef, p_ref: Vec3, n_ref: Vec3, p: Vec3, n: Vec3) -> f32 {
         match s {
-            ShapeRef::Triangle { mesh, tri } => uniform_area_pdf_to_solid_angle(
-                p_ref,
-                p,
-                n,
-                self.meshes[mesh as usize].area(tri as usize),
-            ),
+            ShapeRef::Triangle { mesh, tri } => {
+                let m = &self.meshes[mesh as usize];
+                let v = m.vertices(tri as usize);
+                triangle_pdf_from(&v, p_ref, n_ref).unwrap_or_else(|| {
+                    uniform_area_pdf_to_solid_angle(p_ref, p, n, m.area(tri as usize))
+                })
+            }
             ShapeRef::Analytic(i) => self.analytic[i as usize].pdf_from(p_ref, p, n),
         }
+    }
+
+    /// The point of triangle `tri` of `mesh` at barycentrics `b`, with its oriented
+    /// normal (towards the interpolated shading normal where the mesh has normals) and
+    /// density 1 / area; `None` for a degenerate triangle.
+    #[inline]
+    fn triangle_point(&self, mesh: u32, tri: u32, b: [f32; 3]) -> Option<ShapeSample> {
+        let m = &self.meshes[mesh as usize];
+        let [p0, p1, p2] = m.vertices(tri as usize);
+        let mut n = (p0 - p2).cross(p1 - p2);
+        let area2 = n.length();
+        if area2 == 0.0 {
+            return None;
+        }
+        n /= area2;
+        if m.flip_normals {
+            n = -n;
+        }
+        if !m.n.is_empty() {
+            let i = &m.indices[3 * tri as usize..3 * tri as usize + 3];
+            let ns =
+                m.n[i[0] as usize] * b[0] + m.n[i[1] as usize] * b[1] + m.n[i[2] as usize] * b[2];
+            if n.dot(ns) < 0.0 {
+                n = -n;
+            }
+        }
+        Some(ShapeSample {
+            p: p0 * b[0] + p1 * b[1] + p2 * b[2],
+            n,
+            pdf: 2.0 / area2,
+        })
     }
 }
 
@@ -302,5 +375,100 @@ impl Shapes {
             })
             .sum();
         meshes + size_of_val(&self.meshes[..]) + size_of_val(&self.analytic[..])
+    }
+}
+
+#[cfg(test)]
+mod triangle_sampling_tests {
+    use super::*;
+    use crate::sampling::Pcg32;
+
+    /// A triangle seen from a point in a medium: overhead, close and large, tilted.
+    fn cases() -> Vec<([Vec3; 3], Vec3)> {
+        vec![
+            (
+                [
+                    Vec3::new(-0.3, -0.2, 1.0),
+                    Vec3::new(0.4, -0.25, 1.0),
+                    Vec3::new(0.1, 0.35, 1.0),
+                ],
+                Vec3::ZERO,
+            ),
+            (
+                [
+                    Vec3::new(0.2, -0.5, 0.1),
+                    Vec3::new(1.5, -0.4, 0.6),
+                    Vec3::new(0.3, 0.8, 0.3),
+                ],
+                Vec3::ZERO,
+            ),
+            (
+                [
+                    Vec3::new(-1.0, 0.0, 0.2),
+                    Vec3::new(1.0, 0.1, 0.25),
+                    Vec3::new(0.0, 0.2, 1.5),
+                ],
+                Vec3::new(0.1, -0.7, 0.0),
+            ),
+        ]
+    }
+
+    /// From a medium point the triangle is sampled by solid angle with the density
+    /// `triangle_pdf_from` reports; from a surface by area; and the irradiance-like
+    /// estimate E[|n . w| / pdf] equals Lambert's projected solid angle (sum over the
+    /// edges of theta_i n . unit(r_i x r_i+1) / 2, Arvo 1994) in both cases, within 4
+    /// standard errors, with lower variance by solid angle.
+    #[test]
+    fn solid_angle_and_area_sampling_estimate_the_projected_solid_angle() {
+        for (k, (v, p)) in cases().into_iter().enumerate() {
+            let r: Vec<glam::DVec3> = v.iter().map(|q| (*q - p).as_dvec3().normalize()).collect();
+            let exact = 0.5
+                * (0..3)
+                    .map(|i| {
+                        let (a, b) = (r[i], r[(i + 1) % 3]);
+                        a.dot(b).acos() * glam::DVec3::Z.dot(a.cross(b).normalize())
+                    })
+                    .sum::<f64>()
+                    .abs();
+            let omega = spherical::triangle_solid_angle(&v, p);
+            let nl = (v[1] - v[0]).cross(v[2] - v[0]).normalize();
+            let area = 0.5 * (v[1] - v[0]).cross(v[2] - v[0]).length();
+            let mut rng = Pcg32::new(21, k as u64);
+            let n = 200_000;
+            let mut var = [0.0f64; 2];
+            for (j, n_ref) in [Vec3::ZERO, Vec3::Z].into_iter().enumerate() {
+                let (mut s1, mut s2) = (0.0f64, 0.0f64);
+                for _ in 0..n {
+                    let u = Vec2::new(rng.uniform(), rng.uniform());
+                    let (b, pdf) = sample_triangle_from(&v, p, n_ref, u).unwrap();
+                    let q = v[0] * b[0] + v[1] * b[1] + v[2] * b[2];
+                    let pdf = match pdf {
+                        Some(pdf) => {
+                            assert_eq!(j, 0);
+                            assert!((pdf * omega - 1.0).abs() < 1e-4);
+                            assert_eq!(triangle_pdf_from(&v, p, n_ref), Some(pdf));
+                            pdf
+                        }
+                        None => {
+                            assert_eq!(j, 1);
+                            assert_eq!(triangle_pdf_from(&v, p, n_ref), None);
+                            uniform_area_pdf_to_solid_angle(p, q, nl, area)
+                        }
+                    };
+                    let w = (q - p).normalize();
+                    let x = (w.z.abs() / pdf) as f64;
+                    s1 += x;
+                    s2 += x * x;
+                }
+                let mean = s1 / n as f64;
+                var[j] = s2 / n as f64 - mean * mean;
+                let se = (var[j] / n as f64).sqrt();
+                assert!(
+                    (mean - exact).abs() < 4.0 * se + 1e-5 * exact,
+                    "case {k} {j}: {mean} +- {se} vs {exact}"
+                );
+            }
+            assert!(var[0] < var[1], "case {k}: {var:?}");
+        }
     }
 }
