@@ -77,6 +77,10 @@ pub fn li(
         p: ray.o,
         n: Vec3::ZERO,
     };
+    // Where the ray's stretch of medium really starts: the surface point it leaves, not
+    // its origin offset from it (which would leave 1e-4 of the scene's scale out of
+    // every medium the path enters), or the scattering point or camera.
+    let mut seg_start = ray.o;
 
     loop {
         rays.camera_or_bounce += 1;
@@ -91,8 +95,10 @@ pub fn li(
             let bound = m.first_collision(u, lambda);
             (m, SplitMix64::new(hash(&[h0, h1])), u, bound)
         });
+        // The walk runs from the true start, `back` behind the ray's origin.
+        let back = (ray.o - seg_start).dot(ray.d).max(0.0);
         let bound = walk.as_ref().map_or(f32::INFINITY, |w| w.3);
-        let hit = scene.intersect_deferred(&ray, bound);
+        let hit = scene.intersect_deferred(&ray, (bound - back).max(0.0));
 
         if let Some((m, mut rng, u, bound)) = walk {
             let analytic = matches!(m, Medium::Sampled(_));
@@ -101,8 +107,9 @@ pub fn li(
             // A null collision past the bound (round-off in a homogeneous medium) restarts
             // the search for surfaces from there.
             let mut restart_at = None;
-            let t_max = hit.as_ref().map_or(f32::INFINITY, |h| h.hit.t);
-            let t_maj = sample_t_maj(m, ray.o, ray.d, t_max, u, &mut rng, lambda, |c, rng| {
+            let t_max = hit.as_ref().map_or(f32::INFINITY, |h| h.hit.t) + back;
+            let o_walk = ray.o - ray.d * back;
+            let t_maj = sample_t_maj(m, o_walk, ray.d, t_max, u, &mut rng, lambda, |c, rng| {
                 let mp = &c.props;
                 // Emission along the path (sigma_a Le), weighted as found by delta tracking,
                 // and against sampling the medium's volume light from the last vertex.
@@ -185,6 +192,7 @@ pub fn li(
                             d: ps.wi,
                             time: ray.time,
                         };
+                        seg_start = c.p;
                         specular_bounce = false;
                         any_non_specular = true;
                     }
@@ -214,6 +222,7 @@ pub fn li(
             }
             if let Some(p) = restart_at {
                 ray.o = p;
+                seg_start = p;
                 continue;
             }
             // Reached the surface (or infinity): the majorant transmittance over the rest.
@@ -283,6 +292,7 @@ pub fn li(
                 d: ray.d,
                 time: ray.time,
             };
+            seg_start = si.hit.p;
             continue;
         };
         if depth >= max_depth {
@@ -349,6 +359,7 @@ pub fn li(
             d: bs.wi,
             time: ray.time,
         };
+        seg_start = si.hit.p;
 
         let rr_beta = (beta * eta_scale / r_u.average()).max_component();
         let u_rr = sampler.get_1d();

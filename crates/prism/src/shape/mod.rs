@@ -69,20 +69,34 @@ pub fn uniform_area_pdf_to_solid_angle(p_ref: Vec3, p: Vec3, n: Vec3, area: f32)
 pub const MIN_SPHERICAL_SAMPLE_AREA: f32 = 3e-4;
 pub const MAX_SPHERICAL_SAMPLE_AREA: f32 = 6.22;
 
+/// Area over squared distance (to the centroid) below which a triangle is area-sampled
+/// from a medium point: roughly its solid angle, at which the 1/r^2 and cosine that area
+/// sampling leaves in the estimate vary by little across it (relative variance about
+/// 0.02 omega^2 head-on, omega tan^2(theta) / 12 seen at theta), while Arvo's map costs
+/// about as much as a shadow ray.
+pub const SPHERICAL_SAMPLING_MIN_AREA_RATIO: f32 = 0.1;
+
 /// The spherical triangle `v` subtends at `p_ref` if it is to be sampled by solid angle:
-/// from a point in a medium (`n_ref` zero) within pbrt-v4's stable range of solid
-/// angles. From a surface a triangle is sampled by area.
+/// from a point in a medium (`n_ref` zero) close enough for it to matter
+/// (`SPHERICAL_SAMPLING_MIN_AREA_RATIO`), within pbrt-v4's stable range of solid
+/// angles. Otherwise a triangle is sampled by area.
 ///
 /// pbrt-v4 samples by solid angle from surfaces too, with a bilinear approximation of
-/// the receiver's cosine in front. Measured on the Cornell box (docs/design.md, "Light
-/// sampling") that gains 3% in relMSE at equal samples and costs 40% in render time:
-/// at a surface the cosine tempers the 1/r^2 that area sampling leaves in the estimate,
-/// and the light's own cosine cancels against it. A point in a medium has no such
-/// factor, so a scattering point near a light sees the full 1/r^2 variance; there solid
-/// angle sampling lowers cornell-fog's relMSE by a quarter for 7% more time.
+/// the receiver's cosine in front, and from any point where it is numerically stable.
+/// Measured (docs/design.md, "Light sampling of triangles"): from surfaces on the
+/// Cornell box that gains 3% in relMSE at equal samples and costs 40% in render time, as
+/// the receiver's cosine tempers the 1/r^2 that area sampling leaves and the light's
+/// cosine cancels against it. A point in a medium has no such factor, so one near a
+/// light sees the full 1/r^2: there solid-angle sampling lowers cornell-fog's relMSE by
+/// a fifth, and restricted to close triangles keeps that gain at a third of the cost.
 #[inline]
 fn spherical_from(v: &[Vec3; 3], p_ref: Vec3, n_ref: Vec3) -> Option<spherical::SphericalTriangle> {
     if n_ref != Vec3::ZERO {
+        return None;
+    }
+    let centroid = (v[0] + v[1] + v[2]) * (1.0 / 3.0);
+    let area = 0.5 * (v[1] - v[0]).cross(v[2] - v[0]).length();
+    if area < SPHERICAL_SAMPLING_MIN_AREA_RATIO * (centroid - p_ref).length_squared() {
         return None;
     }
     spherical::SphericalTriangle::new(v, p_ref)
@@ -413,7 +427,7 @@ mod triangle_sampling_tests {
         ]
     }
 
-    /// From a medium point the triangle is sampled by solid angle with the density
+    /// From a medium point a close triangle is sampled by solid angle with the density
     /// `triangle_pdf_from` reports; from a surface by area; and the irradiance-like
     /// estimate E[|n . w| / pdf] equals Lambert's projected solid angle (sum over the
     /// edges of theta_i n . unit(r_i x r_i+1) / 2, Arvo 1994) in both cases, within 4
@@ -470,5 +484,15 @@ mod triangle_sampling_tests {
             }
             assert!(var[0] < var[1], "case {k}: {var:?}");
         }
+        // A distant triangle is area-sampled from a medium point too.
+        let v = cases()[0].0.map(|q| q * 0.1 + Vec3::new(0.0, 0.0, 2.0));
+        let u = Vec2::new(0.3, 0.6);
+        assert_eq!(
+            sample_triangle_from(&v, Vec3::ZERO, Vec3::ZERO, u)
+                .unwrap()
+                .1,
+            None
+        );
+        assert_eq!(triangle_pdf_from(&v, Vec3::ZERO, Vec3::ZERO), None);
     }
 }
