@@ -81,12 +81,14 @@ pub fn li(
     // its origin offset from it (which would leave 1e-4 of the scene's scale out of
     // every medium the path enters), or the scattering point or camera.
     let mut seg_start = ray.o;
+    // The current medium's coefficients at the path's wavelengths, kept while the path
+    // stays in it (the wavelengths' values never change along a path).
+    let mut slot = None;
 
     loop {
         rays.camera_or_bounce += 1;
         // In a medium the walk's random numbers come first: a homogeneous medium then
         // tells where the walk ends at the latest, and surfaces beyond do not matter.
-        let mut slot = None;
         let current = medium_at(scene, medium, lambda, &mut slot);
         let walk = current.map(|m| {
             let h0 = sampler.get_1d().to_bits() as u64;
@@ -620,18 +622,24 @@ fn volume_light_pdf(scene: &Scene, medium: MediumId, p_ref: Vec3, p: Vec3) -> Op
     Some(scene.light_sampler.pmf(li as usize) * vl.pdf_point(p) * (p - p_ref).length_squared())
 }
 
-/// Medium `id` at the path's wavelengths: a homogeneous medium evaluated once into
-/// `slot` (`Medium::at_wavelengths`), any other as the scene holds it; None for vacuum.
+/// Medium `id` at the path's wavelengths: a homogeneous medium evaluated into `slot`
+/// (`Medium::at_wavelengths`) unless it already holds it, any other as the scene holds
+/// it; None for vacuum.
 #[inline]
 fn medium_at<'a>(
     scene: &'a Scene,
     id: MediumId,
     lambda: &SampledWavelengths,
-    slot: &'a mut Option<Medium>,
+    slot: &'a mut Option<(MediumId, Medium)>,
 ) -> Option<&'a Medium> {
     let m = scene.medium(id)?;
-    *slot = m.at_wavelengths(lambda);
-    Some(slot.as_ref().unwrap_or(m))
+    if slot.as_ref().is_none_or(|(held, _)| *held != id) {
+        *slot = m.at_wavelengths(lambda).map(|s| (id, s));
+    }
+    match slot {
+        Some((held, s)) if *held == id => Some(s),
+        _ => Some(m),
+    }
 }
 
 /// The majorant at `p` of a medium, for a ray through it along `d`.
