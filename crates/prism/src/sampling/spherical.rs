@@ -18,10 +18,16 @@ use glam::{Vec2, Vec3};
 /// (Van Oosterom and Strackee 1983).
 #[inline]
 pub fn spherical_triangle_area(a: Vec3, b: Vec3, c: Vec3) -> f32 {
-    (2.0 * a
-        .dot(b.cross(c))
-        .atan2(1.0 + a.dot(b) + a.dot(c) + b.dot(c)))
-    .abs()
+    (2.0 * a.dot(b.cross(c)).atan2(vos_denominator(a, b, c))).abs()
+}
+
+/// 1 + a.b + a.c + b.c, written (a + b).((a + b) / 2 + c) (as 1 + a.b = |a + b|^2 / 2 for
+/// unit vectors) so that it keeps its precision where a and b are nearly opposite: a
+/// point close to the edge a-b, which is the edge the sampling map's sub-triangles share.
+#[inline]
+fn vos_denominator(a: Vec3, b: Vec3, c: Vec3) -> f32 {
+    let ab = a + b;
+    ab.dot(0.5 * ab + c)
 }
 
 /// Solid angle the triangle `v` subtends at `p`.
@@ -65,7 +71,7 @@ impl SphericalTriangle {
             b,
             c,
             triple,
-            area: (2.0 * triple.atan2(1.0 + a.dot(b) + a.dot(c) + b.dot(c))).abs(),
+            area: (2.0 * triple.atan2(vos_denominator(a, b, c))).abs(),
         })
     }
 
@@ -93,7 +99,9 @@ impl SphericalTriangle {
         // The signed half sub-area, and tau = tan(t/2) = num / den.
         let half = 0.5 * u.x * self.area.copysign(self.triple);
         let (sin_h, cos_h) = half.sin_cos();
-        let num = sin_h * (1.0 + ab);
+        // 1 + a.b as |a + b|^2 / 2, which keeps its precision where a and b are nearly
+        // opposite (a point close to the edge a-b).
+        let num = sin_h * (0.5 * (a + b).length_squared());
         let den = cos_h * t_coef - sin_h * b_cp;
         let r2 = num * num + den * den;
         if r2 == 0.0 || !r2.is_finite() {
@@ -101,8 +109,10 @@ impl SphericalTriangle {
         }
         let cp = ((den * den - num * num) * a + (2.0 * num * den) * c_perp) / r2;
         // Then the direction on the arc from b to c', uniform in area (Arvo).
-        let cos_theta = 1.0 - u.y * (1.0 - cp.dot(b));
-        let sin_theta = (1.0 - cos_theta * cos_theta).max(0.0).sqrt();
+        // 1 - cos as |x - y|^2 / 2 for unit vectors, without cancellation near 1.
+        let one_minus_cos = u.y * 0.5 * (cp - b).length_squared();
+        let cos_theta = 1.0 - one_minus_cos;
+        let sin_theta = (one_minus_cos * (2.0 - one_minus_cos)).max(0.0).sqrt();
         Some(cos_theta * b + sin_theta * gram_schmidt(cp, b).normalize_or_zero())
     }
 
@@ -125,7 +135,12 @@ impl SphericalTriangle {
         } else {
             0.5
         };
-        let u1 = (1.0 - w.dot(b)) / (1.0 - cp.dot(b));
+        let arc = (cp - b).length_squared();
+        let u1 = if arc > 0.0 {
+            (w - b).length_squared() / arc
+        } else {
+            0.0
+        };
         Vec2::new(u0.clamp(0.0, 1.0), u1.clamp(0.0, 1.0))
     }
 }
@@ -262,6 +277,37 @@ mod tests {
         eprintln!("largest |u - invert(sample(u))| over {checked} cases: {worst}");
         assert!(worst < 1e-3, "{worst}");
         assert!(checked > 3000, "{checked}");
+    }
+
+    /// Close to the edge between vertices 0 and 1 their directions are nearly opposite,
+    /// where 1 + a.b in plain f32 would lose the sub-triangle's area: the map still
+    /// inverts to its sample there, to a few per cent of u.x.
+    #[test]
+    fn samples_near_an_edge_invert_to_their_u() {
+        let v = [
+            Vec3::new(-1.0, 0.0, 0.0),
+            Vec3::new(1.0, 0.0, 0.0),
+            Vec3::new(0.2, 1.7, 0.0),
+        ];
+        let mut rng = Pcg32::new(3, 9);
+        for h in [1e-2f32, 1e-3, 1e-4] {
+            // Above the edge's midpoint, slightly inside the triangle's side of it.
+            let p = Vec3::new(0.1, 0.5 * h, h);
+            let omega = triangle_solid_angle(&v, p);
+            assert!((3e-4..6.22).contains(&omega), "{omega}");
+            let t = SphericalTriangle::new(&v, p).unwrap();
+            let mut worst = 0.0f32;
+            for _ in 0..2000 {
+                let u = Vec2::new(0.02 + 0.96 * rng.uniform(), 0.02 + 0.96 * rng.uniform());
+                // The direction itself: a point on the triangle this close to p would
+                // carry f32 position error of its own.
+                let back = t.invert(t.sample(u).unwrap());
+                worst = worst.max((back.x - u.x).abs());
+            }
+            // 1.2% at h = 1e-3 and 2% at 1e-4 (the f32 inverse's share included); with a
+            // plain 1 + a.b the samples collapse at 1e-4 (|du.x| up to 0.98).
+            assert!(worst < 0.05, "h {h}: largest |du.x| {worst}");
+        }
     }
 
     /// The map is uniform: sampled points fall in sub-regions of the triangle in
