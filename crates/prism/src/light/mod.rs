@@ -156,9 +156,9 @@ impl Light {
     }
 
     /// Samples incident radiance at `p_ref`, a point with shading normal `n_ref` on a
-    /// surface or in a medium (`n_ref` zero), which a triangle's sampling follows. With `allow_incomplete_pdf` (pbrt-v4's
-    /// flag for sampling combined with BSDF sampling by MIS) infinite lights may leave
-    /// out directions BSDF sampling finds well. Moving lights are where they are at
+    /// surface or in a medium (`n_ref` zero), which a triangle's sampling follows. With
+    /// `allow_incomplete_pdf` (pbrt-v4's flag for sampling combined with BSDF sampling by
+    /// MIS) infinite lights may leave out directions BSDF sampling finds well. Moving lights are where they are at
     /// `time`.
     #[allow(clippy::too_many_arguments)]
     #[inline]
