@@ -114,7 +114,21 @@ pub fn sample_triangle_from(
     n_ref: Vec3,
     u: Vec2,
 ) -> Option<([f32; 3], Option<f32>)> {
-    let Some(t) = spherical_from(v, p_ref, n_ref) else {
+    // From a surface, the area sample inline (this is every light sample of the path
+    // integrator); from a medium point, the test and Arvo's map out of line.
+    if n_ref != Vec3::ZERO {
+        return Some((warp::sample_uniform_triangle(u), None));
+    }
+    sample_triangle_from_medium(v, p_ref, u)
+}
+
+#[inline(never)]
+fn sample_triangle_from_medium(
+    v: &[Vec3; 3],
+    p_ref: Vec3,
+    u: Vec2,
+) -> Option<([f32; 3], Option<f32>)> {
+    let Some(t) = spherical_from(v, p_ref, Vec3::ZERO) else {
         return Some((warp::sample_uniform_triangle(u), None));
     };
     let w = t.sample(u)?;
@@ -128,6 +142,9 @@ pub fn sample_triangle_from(
 /// triangle, or `None` where it samples by area (the caller converts 1 / area).
 #[inline]
 pub fn triangle_pdf_from(v: &[Vec3; 3], p_ref: Vec3, n_ref: Vec3) -> Option<f32> {
+    if n_ref != Vec3::ZERO {
+        return None;
+    }
     spherical_from(v, p_ref, n_ref).map(|t| 1.0 / t.area)
 }
 
