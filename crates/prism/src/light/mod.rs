@@ -184,7 +184,8 @@ impl Light {
             Light::DiffuseArea(al) => {
                 let ss = match al.flat_triangle {
                     Some((v, n)) => {
-                        let (b, pdf) = crate::shape::sample_triangle_from(&v, p_ref, n_ref, u)?;
+                        let (b, pdf) =
+                            crate::shape::sample_triangle_from(&v, al.area, p_ref, n_ref, u)?;
                         let p = v[0] * b[0] + v[1] * b[1] + v[2] * b[2];
                         let pdf = pdf.unwrap_or_else(|| {
                             uniform_area_pdf_to_solid_angle(p_ref, p, n, al.area)
@@ -237,11 +238,10 @@ impl Light {
             | Light::ImageInfinite(_)
             | Light::Volume(_) => 0.0,
             Light::DiffuseArea(al) => match al.flat_triangle {
-                Some((v, _)) => {
-                    crate::shape::triangle_pdf_from(&v, p_ref, n_ref).unwrap_or_else(|| {
+                Some((v, _)) => crate::shape::triangle_pdf_from(&v, al.area, p_ref, n_ref)
+                    .unwrap_or_else(|| {
                         uniform_area_pdf_to_solid_angle(p_ref, p_light, n_light, al.area)
-                    })
-                }
+                    }),
                 None => shapes.pdf_from(al.shape, p_ref, n_ref, p_light, n_light),
             },
         }

@@ -26,8 +26,8 @@ use std::f64::consts::PI;
 /// Number of chi-square tests expected to pass across the crate; the Sidak
 /// correction divides the suite-wide significance among them. Update it when
 /// adding chi-square tests (13 of them are the shapes' sampling tests, 4 the image
-/// infinite light's, 2 the spherical-triangle and bilinear warps').
-pub const NUM_CHI2_TESTS: usize = 61;
+/// infinite light's, 1 the spherical-triangle map's).
+pub const NUM_CHI2_TESTS: usize = 60;
 
 /// Suite-wide significance level.
 pub const SIGNIFICANCE: f64 = 0.01;

@@ -15,8 +15,10 @@
 use glam::{Vec2, Vec3};
 
 /// Solid angle of the spherical triangle with unit-vector vertices `a`, `b`, `c`
-/// (Van Oosterom and Strackee 1983).
-#[inline]
+/// (Van Oosterom and Strackee 1983). Test oracle, as are `triangle_solid_angle`,
+/// `SphericalTriangle::invert` and the free functions at the end: rendering needs only
+/// `SphericalTriangle::new` and `sample`.
+#[cfg(test)]
 pub fn spherical_triangle_area(a: Vec3, b: Vec3, c: Vec3) -> f32 {
     (2.0 * a.dot(b.cross(c)).atan2(vos_denominator(a, b, c))).abs()
 }
@@ -31,7 +33,7 @@ fn vos_denominator(a: Vec3, b: Vec3, c: Vec3) -> f32 {
 }
 
 /// Solid angle the triangle `v` subtends at `p`.
-#[inline]
+#[cfg(test)]
 pub fn triangle_solid_angle(v: &[Vec3; 3], p: Vec3) -> f32 {
     spherical_triangle_area(
         (v[0] - p).normalize_or_zero(),
@@ -117,8 +119,9 @@ impl SphericalTriangle {
     }
 
     /// The sample `u` that `sample` maps to the direction `w` (Arvo's inverse), which
-    /// the density of a warp applied before the map (pbrt-v4's cosine warp) needs.
-    #[inline]
+    /// the density of a warp applied before the map (pbrt-v4's cosine warp) would need;
+    /// here it checks the map.
+    #[cfg(test)]
     pub fn invert(&self, w: Vec3) -> Vec2 {
         let (a, b, c) = (self.a, self.b, self.c);
         let w = w.normalize_or_zero();
@@ -169,6 +172,7 @@ pub fn barycentrics_along(v: &[Vec3; 3], p: Vec3, w: Vec3) -> [f32; 3] {
 
 /// A point of triangle `v` uniformly by the solid angle it subtends at `p`: its
 /// barycentrics and the density 1 / solid angle.
+#[cfg(test)]
 pub fn sample_spherical_triangle(v: &[Vec3; 3], p: Vec3, u: Vec2) -> Option<([f32; 3], f32)> {
     let t = SphericalTriangle::new(v, p)?;
     let w = t.sample(u)?;
@@ -176,6 +180,7 @@ pub fn sample_spherical_triangle(v: &[Vec3; 3], p: Vec3, u: Vec2) -> Option<([f3
 }
 
 /// The sample `u` that `sample_spherical_triangle(v, p, u)` maps to the direction `w`.
+#[cfg(test)]
 pub fn invert_spherical_triangle_sample(v: &[Vec3; 3], p: Vec3, w: Vec3) -> Vec2 {
     match SphericalTriangle::new(v, p) {
         Some(t) => t.invert(w),

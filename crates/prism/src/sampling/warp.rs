@@ -144,44 +144,6 @@ pub fn sample_uniform_triangle(u: Vec2) -> [f32; 3] {
     [b0, b1, 1.0 - b0 - b1]
 }
 
-/// `x` in [0, 1) with density proportional to the line from `a` at 0 to `b` at 1
-/// (pbrt-v4's `SampleLinear`); `a`, `b` >= 0, not both zero.
-#[inline]
-pub fn sample_linear(u: f32, a: f32, b: f32) -> f32 {
-    if u == 0.0 && a == 0.0 {
-        return 0.0;
-    }
-    let x = u * (a + b) / (a + (a * a + u * (b * b - a * a)).max(0.0).sqrt());
-    x.min(1.0 - f32::EPSILON / 2.0)
-}
-
-/// A point of the unit square with density proportional to the bilinear interpolation
-/// of the corner weights `w` = [w(0,0), w(1,0), w(0,1), w(1,1)] (pbrt-v4's
-/// `SampleBilinear`: y from the marginal, then x from the conditional).
-#[inline]
-pub fn sample_bilinear(u: Vec2, w: [f32; 4]) -> Vec2 {
-    let y = sample_linear(u.y, w[0] + w[1], w[2] + w[3]);
-    let x = sample_linear(u.x, w[0] + (w[2] - w[0]) * y, w[1] + (w[3] - w[1]) * y);
-    Vec2::new(x, y)
-}
-
-/// Density of `sample_bilinear` at `p`.
-#[inline]
-pub fn bilinear_pdf(p: Vec2, w: [f32; 4]) -> f32 {
-    if p.x < 0.0 || p.x > 1.0 || p.y < 0.0 || p.y > 1.0 {
-        return 0.0;
-    }
-    let sum = w[0] + w[1] + w[2] + w[3];
-    if sum == 0.0 {
-        return 1.0;
-    }
-    4.0 * ((1.0 - p.x) * (1.0 - p.y) * w[0]
-        + p.x * (1.0 - p.y) * w[1]
-        + (1.0 - p.x) * p.y * w[2]
-        + p.x * p.y * w[3])
-        / sum
-}
-
 /// Veach's power heuristic (beta = 2) weight for strategy `f` with `nf` samples of
 /// density `f_pdf` against strategy `g` with `ng` samples of density `g_pdf`.
 #[inline]
@@ -211,56 +173,6 @@ pub fn balance_heuristic(nf: f32, f_pdf: f32, ng: f32, g_pdf: f32) -> f32 {
         0.0
     } else {
         f / denom
-    }
-}
-
-#[cfg(test)]
-mod bilinear_tests {
-    use super::*;
-    use crate::material::chi2::{chi2_p_value, chi2_statistic, sidak_threshold};
-    use crate::sampling::Pcg32;
-
-    /// sample_linear inverts the linear CDF (a x + (b - a) x^2 / 2) / ((a + b) / 2).
-    #[test]
-    fn linear_sample_inverts_its_cdf() {
-        for &(a, b) in &[(1.0f32, 1.0f32), (0.2, 3.0), (4.0, 0.0), (0.0, 1.0)] {
-            for i in 1..100 {
-                let u = i as f32 / 100.0;
-                let x = sample_linear(u, a, b);
-                let cdf = (a * x + 0.5 * (b - a) * x * x) / (0.5 * (a + b));
-                assert!((cdf - u).abs() < 1e-5, "a {a} b {b} u {u}: x {x} cdf {cdf}");
-            }
-        }
-    }
-
-    /// Histogram of bilinear samples against the density integrated over each cell
-    /// (chi-square over 8 x 8 cells at the suite's Sidak-corrected level).
-    #[test]
-    fn bilinear_samples_follow_their_density() {
-        let w = [0.05, 0.9, 0.4, 1.7];
-        let n = 8;
-        let samples = 400_000;
-        let mut counts = vec![0u32; n * n];
-        let mut rng = Pcg32::new(9, 0);
-        for _ in 0..samples {
-            let p = sample_bilinear(Vec2::new(rng.uniform(), rng.uniform()), w);
-            let i = ((p.x * n as f32) as usize).min(n - 1);
-            let j = ((p.y * n as f32) as usize).min(n - 1);
-            counts[j * n + i] += 1;
-        }
-        let mut expected = vec![0.0f64; n * n];
-        for j in 0..n {
-            for i in 0..n {
-                // The density is bilinear, so the cell centre's value times the cell
-                // area is its exact integral.
-                let c = Vec2::new((i as f32 + 0.5) / n as f32, (j as f32 + 0.5) / n as f32);
-                expected[j * n + i] = bilinear_pdf(c, w) as f64 / (n * n) as f64 * samples as f64;
-            }
-        }
-        let observed: Vec<f64> = counts.iter().map(|&c| c as f64).collect();
-        let (chi2, dof) = chi2_statistic(&observed, &expected);
-        let pv = chi2_p_value(chi2, dof);
-        assert!(pv > sidak_threshold(), "chi2 {chi2} dof {dof} p {pv}");
     }
 }
 

@@ -76,8 +76,8 @@ pub const MAX_SPHERICAL_SAMPLE_AREA: f32 = 6.22;
 /// about as much as a shadow ray.
 pub const SPHERICAL_SAMPLING_MIN_AREA_RATIO: f32 = 0.1;
 
-/// The spherical triangle `v` subtends at `p_ref` if it is to be sampled by solid angle:
-/// from a point in a medium (`n_ref` zero) close enough for it to matter
+/// The spherical triangle `v` (of `area`) subtends at the medium point `p_ref` if it is
+/// to be sampled by solid angle from there: close enough for it to matter
 /// (`SPHERICAL_SAMPLING_MIN_AREA_RATIO`), within pbrt-v4's stable range of solid
 /// angles. Otherwise a triangle is sampled by area.
 ///
@@ -90,12 +90,8 @@ pub const SPHERICAL_SAMPLING_MIN_AREA_RATIO: f32 = 0.1;
 /// light sees the full 1/r^2: there solid-angle sampling lowers cornell-fog's relMSE by
 /// a fifth, and restricted to close triangles keeps that gain at a third of the cost.
 #[inline]
-fn spherical_from(v: &[Vec3; 3], p_ref: Vec3, n_ref: Vec3) -> Option<spherical::SphericalTriangle> {
-    if n_ref != Vec3::ZERO {
-        return None;
-    }
+fn spherical_from(v: &[Vec3; 3], area: f32, p_ref: Vec3) -> Option<spherical::SphericalTriangle> {
     let centroid = (v[0] + v[1] + v[2]) * (1.0 / 3.0);
-    let area = 0.5 * (v[1] - v[0]).cross(v[2] - v[0]).length();
     if area < SPHERICAL_SAMPLING_MIN_AREA_RATIO * (centroid - p_ref).length_squared() {
         return None;
     }
@@ -103,13 +99,14 @@ fn spherical_from(v: &[Vec3; 3], p_ref: Vec3, n_ref: Vec3) -> Option<spherical::
         .filter(|t| (MIN_SPHERICAL_SAMPLE_AREA..=MAX_SPHERICAL_SAMPLE_AREA).contains(&t.area))
 }
 
-/// A point on the triangle `v` for lighting `p_ref` (shading normal `n_ref` on a
-/// surface, zero in a medium): see `spherical_from` for the choice of solid-angle or
-/// area sampling. Returns the barycentrics and, when sampled by solid angle, that
+/// A point on the triangle `v` (of `area`) for lighting `p_ref` (shading normal `n_ref`
+/// on a surface, zero in a medium): see `spherical_from` for the choice of solid-angle
+/// or area sampling. Returns the barycentrics and, when sampled by solid angle, that
 /// density (`None`: convert 1 / area).
 #[inline]
 pub fn sample_triangle_from(
     v: &[Vec3; 3],
+    area: f32,
     p_ref: Vec3,
     n_ref: Vec3,
     u: Vec2,
@@ -119,16 +116,17 @@ pub fn sample_triangle_from(
     if n_ref != Vec3::ZERO {
         return Some((warp::sample_uniform_triangle(u), None));
     }
-    sample_triangle_from_medium(v, p_ref, u)
+    sample_triangle_from_medium(v, area, p_ref, u)
 }
 
 #[inline(never)]
 fn sample_triangle_from_medium(
     v: &[Vec3; 3],
+    area: f32,
     p_ref: Vec3,
     u: Vec2,
 ) -> Option<([f32; 3], Option<f32>)> {
-    let Some(t) = spherical_from(v, p_ref, Vec3::ZERO) else {
+    let Some(t) = spherical_from(v, area, p_ref) else {
         return Some((warp::sample_uniform_triangle(u), None));
     };
     let w = t.sample(u)?;
@@ -141,11 +139,11 @@ fn sample_triangle_from_medium(
 /// Solid-angle density of `sample_triangle_from` at `p_ref` for a point of the
 /// triangle, or `None` where it samples by area (the caller converts 1 / area).
 #[inline]
-pub fn triangle_pdf_from(v: &[Vec3; 3], p_ref: Vec3, n_ref: Vec3) -> Option<f32> {
+pub fn triangle_pdf_from(v: &[Vec3; 3], area: f32, p_ref: Vec3, n_ref: Vec3) -> Option<f32> {
     if n_ref != Vec3::ZERO {
         return None;
     }
-    spherical_from(v, p_ref, n_ref).map(|t| 1.0 / t.area)
+    spherical_from(v, area, p_ref).map(|t| 1.0 / t.area)
 }
 
 /// Azimuth in [0, 2 pi) of an object-space point about the z axis.
@@ -319,8 +317,9 @@ impl Shapes {
     ) -> Option<ShapeSample> {
         match s {
             ShapeRef::Triangle { mesh, tri } => {
-                let v = self.meshes[mesh as usize].vertices(tri as usize);
-                let (b, pdf) = sample_triangle_from(&v, p_ref, n_ref, u)?;
+                let m = &self.meshes[mesh as usize];
+                let v = m.vertices(tri as usize);
+                let (b, pdf) = sample_triangle_from(&v, m.area(tri as usize), p_ref, n_ref, u)?;
                 let ss = self.triangle_point(mesh, tri, b)?;
                 let pdf = pdf.unwrap_or_else(|| {
                     uniform_area_pdf_to_solid_angle(p_ref, ss.p, ss.n, 1.0 / ss.pdf)
@@ -351,9 +350,9 @@ impl Shapes {
             ShapeRef::Triangle { mesh, tri } => {
                 let m = &self.meshes[mesh as usize];
                 let v = m.vertices(tri as usize);
-                triangle_pdf_from(&v, p_ref, n_ref).unwrap_or_else(|| {
-                    uniform_area_pdf_to_solid_angle(p_ref, p, n, m.area(tri as usize))
-                })
+                let area = m.area(tri as usize);
+                triangle_pdf_from(&v, area, p_ref, n_ref)
+                    .unwrap_or_else(|| uniform_area_pdf_to_solid_angle(p_ref, p, n, area))
             }
             ShapeRef::Analytic(i) => self.analytic[i as usize].pdf_from(p_ref, p, n),
         }
@@ -471,18 +470,18 @@ mod triangle_sampling_tests {
                 let (mut s1, mut s2) = (0.0f64, 0.0f64);
                 for _ in 0..n {
                     let u = Vec2::new(rng.uniform(), rng.uniform());
-                    let (b, pdf) = sample_triangle_from(&v, p, n_ref, u).unwrap();
+                    let (b, pdf) = sample_triangle_from(&v, area, p, n_ref, u).unwrap();
                     let q = v[0] * b[0] + v[1] * b[1] + v[2] * b[2];
                     let pdf = match pdf {
                         Some(pdf) => {
                             assert_eq!(j, 0);
                             assert!((pdf * omega - 1.0).abs() < 1e-4);
-                            assert_eq!(triangle_pdf_from(&v, p, n_ref), Some(pdf));
+                            assert_eq!(triangle_pdf_from(&v, area, p, n_ref), Some(pdf));
                             pdf
                         }
                         None => {
                             assert_eq!(j, 1);
-                            assert_eq!(triangle_pdf_from(&v, p, n_ref), None);
+                            assert_eq!(triangle_pdf_from(&v, area, p, n_ref), None);
                             uniform_area_pdf_to_solid_angle(p, q, nl, area)
                         }
                     };
@@ -503,13 +502,10 @@ mod triangle_sampling_tests {
         }
         // A distant triangle is area-sampled from a medium point too.
         let v = cases()[0].0.map(|q| q * 0.1 + Vec3::new(0.0, 0.0, 2.0));
+        let area = 0.5 * (v[1] - v[0]).cross(v[2] - v[0]).length();
         let u = Vec2::new(0.3, 0.6);
-        assert_eq!(
-            sample_triangle_from(&v, Vec3::ZERO, Vec3::ZERO, u)
-                .unwrap()
-                .1,
-            None
-        );
-        assert_eq!(triangle_pdf_from(&v, Vec3::ZERO, Vec3::ZERO), None);
+        let (_, pdf) = sample_triangle_from(&v, area, Vec3::ZERO, Vec3::ZERO, u).unwrap();
+        assert_eq!(pdf, None);
+        assert_eq!(triangle_pdf_from(&v, area, Vec3::ZERO, Vec3::ZERO), None);
     }
 }
