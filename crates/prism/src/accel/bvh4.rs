@@ -8,7 +8,7 @@
 //! until it has four children or only leaves are left; the binary leaves stay leaves,
 //! so the primitive order of the binary BVH carries over. What a leaf slot holds is
 //! up to the caller: a 31-bit payload made from the leaf's primitive range
-//! ([`Bvh4::from_binary_with`]); `Accel` points it at its groups of four triangles.
+//! ([`Bvh4::from_binary_with`]); `Accel` points it at its groups of eight triangles.
 //!
 //! Layout: a node keeps its four child boxes in structure-of-arrays form
 //! (`bounds[axis][min/max][lane]`) so one ray is tested against all four with 4-lane

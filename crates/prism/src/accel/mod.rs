@@ -6,12 +6,12 @@
 //! numbers). The binary traversal stays available through [`AccelKind::Bvh2`] for
 //! comparison, with one scalar-tested primitive after another in its leaves.
 //!
-//! The BVH4's leaves hold up to four groups of four triangles in structure-of-arrays
-//! form ([`Triangle4`]), tested four at a time by the watertight test of Woop et al.
-//! 2013 on four lanes ([`WatertightRay4`], bit-identical to the scalar test), after
-//! Embree's multi-triangle leaves (Wald et al. 2014, "Embree: A Kernel Framework for
-//! Efficient CPU Ray Tracing"). The SAH is told so: it counts a leaf's triangles in
-//! blocks of four ([`BVH4_PARAMS`]). A leaf that holds analytic shapes (spheres, disks,
+//! The BVH4's leaves hold groups of eight triangles in structure-of-arrays form
+//! ([`TriangleGroup`]), tested eight at a time by the watertight test of Woop et al.
+//! 2013 on eight lanes ([`WatertightRayGroup`], one AVX register; bit-identical to the
+//! scalar test), after Embree's multi-triangle leaves (Wald et al. 2014, "Embree: A
+//! Kernel Framework for Efficient CPU Ray Tracing"). The SAH is told so: it counts a
+//! leaf's triangles in blocks of eight ([`BVH4_PARAMS`]), up to two blocks per leaf. A leaf that holds analytic shapes (spheres, disks,
 //! cylinders; rare) is described by a side table instead, so the triangle-only path
 //! never checks for them.
 
@@ -22,7 +22,7 @@ pub use bvh::Bvh;
 pub use bvh4::Bvh4;
 
 use crate::geometry::{Bounds3, Ray};
-use crate::shape::triangle::{Triangle4, WatertightRay4};
+use crate::shape::triangle::{TriangleGroup, WatertightRayGroup, GROUP_LANES};
 use crate::shape::{ShapeRef, Shapes, WatertightRay};
 use bvh::{BuildParams, RayBoxTest};
 use glam::Vec3;
@@ -52,16 +52,17 @@ pub enum AccelKind {
     /// The binary SAH BVH, traversed near child first by the split axis.
     Bvh2,
     /// The binary BVH collapsed to 4-wide nodes, traversed nearest box first, with
-    /// leaves of up to four groups of four triangles tested four at a time.
+    /// leaves of up to two groups of eight triangles tested eight at a time.
     #[default]
     Bvh4,
 }
 
-/// The BVH4's cost model: a leaf's triangles are tested four at a time, so the SAH
-/// counts groups of four (bench/BVH.md has the tuning).
+/// The BVH4's cost model: a leaf's triangles are tested eight at a time, so the SAH
+/// counts groups of eight; leaves of at most two groups (bench/BVH.md has the tuning:
+/// groups of four, leaves of up to 12, were 8-40 % slower per ray).
 pub const BVH4_PARAMS: BuildParams = BuildParams {
-    max_leaf: 12,
-    block: 4,
+    max_leaf: 16,
+    block: GROUP_LANES,
     traversal_cost: 0.5,
 };
 
@@ -90,9 +91,9 @@ enum Tree {
     },
     Bvh4 {
         bvh: Bvh4,
-        /// Triangle slot `4 g + lane` is `tris[g]`'s lane, `refs[4 g + lane]`.
-        tris: Vec<Triangle4>,
-        /// Analytic slot `4 tris.len() + j` is shape `analytic[j]`, `refs[4 tris.len() + j]`.
+        /// Triangle slot `8 g + lane` is `tris[g]`'s lane, `refs[8 g + lane]`.
+        tris: Vec<TriangleGroup>,
+        /// Analytic slot `8 tris.len() + j` is shape `analytic[j]`, `refs[8 tris.len() + j]`.
         analytic: Vec<u32>,
         mixed: Vec<MixedLeaf>,
     },
@@ -167,7 +168,7 @@ impl Accel {
         }
     }
 
-    /// Collapses the binary BVH, then lays out each leaf's triangles in groups of four
+    /// Collapses the binary BVH, then lays out each leaf's triangles in groups of eight
     /// (in the order the collapse reaches the leaves) and its analytic shapes apart.
     fn build_bvh4(shapes: &Shapes, map: &PrimMap, bin: Bvh) -> Self {
         let Bvh { nodes: bin, order } = bin;
@@ -180,7 +181,7 @@ impl Accel {
             let range = &order[first as usize..(first + n) as usize];
             let tris = range.iter().filter(|&&p| map.is_triangle(p)).count();
             let (first_group, first_analytic) = (n_groups, n_analytic);
-            let (groups, analytic) = (tris.div_ceil(4), n as usize - tris);
+            let (groups, analytic) = (tris.div_ceil(GROUP_LANES), n as usize - tris);
             n_groups += groups;
             n_analytic += analytic;
             leaves.push((first, n));
@@ -205,21 +206,21 @@ impl Accel {
         });
         drop(bin);
         assert!(
-            4 * n_groups + n_analytic <= u32::MAX as usize,
+            GROUP_LANES * n_groups + n_analytic <= u32::MAX as usize,
             "too many primitives"
         );
         // Second pass: the groups, in the same leaf order.
-        let mut tris: Vec<Triangle4> = Vec::with_capacity(n_groups);
-        let mut refs: Vec<ShapeRef> = Vec::with_capacity(4 * n_groups + n_analytic);
+        let mut tris: Vec<TriangleGroup> = Vec::with_capacity(n_groups);
+        let mut refs: Vec<ShapeRef> = Vec::with_capacity(GROUP_LANES * n_groups + n_analytic);
         let mut analytic = Vec::with_capacity(n_analytic);
         for (first, n) in leaves {
             for &p in &order[first as usize..(first + n) as usize] {
                 let r = map.shape(p);
                 match r {
                     ShapeRef::Triangle { mesh, tri } => {
-                        let lane = refs.len() % 4;
+                        let lane = refs.len() % GROUP_LANES;
                         if lane == 0 {
-                            tris.push(Triangle4::EMPTY);
+                            tris.push(TriangleGroup::EMPTY);
                         }
                         tris.last_mut()
                             .unwrap()
@@ -230,7 +231,7 @@ impl Accel {
                 }
             }
             // Pad the last group with an arbitrary shape (a padding slot is never hit).
-            while !refs.len().is_multiple_of(4) {
+            while !refs.len().is_multiple_of(GROUP_LANES) {
                 refs.push(map.shape(0));
             }
         }
@@ -276,9 +277,9 @@ impl Accel {
                 Prim::Analytic(_) => None,
             },
             Tree::Bvh4 { tris, .. } => tris
-                .get(i / 4)
-                .filter(|g| g.is_used(i % 4))
-                .map(|g| g.get(i % 4)),
+                .get(i / GROUP_LANES)
+                .filter(|g| g.is_used(i % GROUP_LANES))
+                .map(|g| g.get(i % GROUP_LANES)),
         }
     }
 
@@ -344,14 +345,14 @@ impl Accel {
     fn traverse_bvh4<const ANY: bool>(
         &self,
         bvh: &Bvh4,
-        tris: &[Triangle4],
+        tris: &[TriangleGroup],
         analytic: &[u32],
         mixed: &[MixedLeaf],
         shapes: &Shapes,
         ray: &Ray,
         mut t_max: f32,
     ) -> Option<Hit> {
-        let tri_ray = WatertightRay4::new(&WatertightRay::new(ray.o, ray.d));
+        let tri_ray = WatertightRayGroup::new(&WatertightRay::new(ray.o, ray.d));
         let mut best: Option<(usize, f32, f32)> = None;
         bvh.traverse::<ANY>(
             ray.o,
@@ -461,8 +462,8 @@ impl Accel {
 /// `best` as (slot, b1, b2); true ends an any-hit query.
 #[inline(always)]
 fn test_groups<const ANY: bool>(
-    tri_ray: &WatertightRay4,
-    tris: &[Triangle4],
+    tri_ray: &WatertightRayGroup,
+    tris: &[TriangleGroup],
     first: usize,
     n: usize,
     t_max: &mut f32,
@@ -471,7 +472,7 @@ fn test_groups<const ANY: bool>(
     for (g, group) in tris[first..first + n].iter().enumerate() {
         if let Some((lane, t, b1, b2)) = tri_ray.intersect::<ANY>(group, *t_max) {
             *t_max = t;
-            *best = Some((4 * (first + g) + lane, b1, b2));
+            *best = Some((GROUP_LANES * (first + g) + lane, b1, b2));
             if ANY {
                 return true;
             }
@@ -484,8 +485,8 @@ fn test_groups<const ANY: bool>(
 #[allow(clippy::too_many_arguments)]
 #[inline(never)]
 fn mixed_leaf<const ANY: bool>(
-    tri_ray: &WatertightRay4,
-    tris: &[Triangle4],
+    tri_ray: &WatertightRayGroup,
+    tris: &[TriangleGroup],
     analytic: &[u32],
     m: &MixedLeaf,
     shapes: &Shapes,
@@ -510,7 +511,7 @@ fn mixed_leaf<const ANY: bool>(
     {
         if let Some(t) = shapes.analytic[s as usize].intersect(ray, *t_max) {
             *t_max = t;
-            *best = Some((4 * tris.len() + first + j, 0.0, 0.0));
+            *best = Some((GROUP_LANES * tris.len() + first + j, 0.0, 0.0));
             if ANY {
                 return true;
             }

@@ -5,6 +5,7 @@ pub mod bounds;
 pub mod frame;
 pub mod ray;
 pub mod transform;
+pub mod wide;
 
 pub use animated::AnimatedTransform;
 pub use bounds::Bounds3;

@@ -2,19 +2,20 @@
 //! ("Watertight Ray/Triangle Intersection"), as pbrt-v4 section 6.5.3: rays through a
 //! shared edge or vertex hit exactly one of the triangles that meet there.
 //!
-//! The accelerator stores its triangles four at a time in structure-of-arrays groups
-//! ([`Triangle4`]) and tests a group with [`WatertightRay4`], the same test on four
-//! lanes (the multi-primitive leaf test of Wald et al. 2014, "Embree: A Kernel Framework
+//! The accelerator stores its triangles eight at a time in structure-of-arrays groups
+//! ([`TriangleGroup`]) and tests a group with [`WatertightRayGroup`], the same test on
+//! eight lanes ([`F32x8`]: one AVX register, or two SSE ones) (the multi-primitive leaf test of Wald et al. 2014, "Embree: A Kernel Framework
 //! for Efficient CPU Ray Tracing", section 4.3). Each lane performs exactly the scalar
 //! operations in the scalar order (no fused multiply-adds, the same double-precision
 //! fallback for an edge function that is exactly zero, taken only for the lanes that
 //! need it), and the lanes' hits are resolved in lane order as the scalar loop would
-//! resolve them, so the result is bit-identical to testing the four triangles one
+//! resolve them, so the result is bit-identical to testing the eight triangles one
 //! after another with [`WatertightRay`].
 
 use super::SurfaceHit;
+use crate::geometry::wide::{F32x8, M32x8};
 use crate::geometry::{Bounds3, Transform};
-use glam::{BVec4A, Vec2, Vec3, Vec4};
+use glam::{Vec2, Vec3};
 
 /// A triangle mesh in world space (pbrt transforms meshes to render space at load).
 #[derive(Clone, Debug, Default)]
@@ -241,19 +242,22 @@ impl WatertightRay {
     }
 }
 
-/// Four triangles in structure-of-arrays form, `v[vertex][axis][lane]` (144 bytes).
+/// Triangles per [`TriangleGroup`].
+pub const GROUP_LANES: usize = 8;
+
+/// Eight triangles in structure-of-arrays form, `v[vertex][axis][lane]` (288 bytes).
 /// Unused lanes hold NaN vertices, which no ray hits: every edge function is NaN, so
 /// the zero-edge fallback is never taken for them and every comparison fails.
 #[derive(Clone, Copy, Debug)]
-#[repr(C, align(16))]
-pub struct Triangle4 {
-    pub v: [[[f32; 4]; 3]; 3],
+#[repr(C, align(32))]
+pub struct TriangleGroup {
+    pub v: [[[f32; GROUP_LANES]; 3]; 3],
 }
 
-impl Triangle4 {
-    /// Four empty lanes.
+impl TriangleGroup {
+    /// Eight empty lanes.
     pub const EMPTY: Self = Self {
-        v: [[[f32::NAN; 4]; 3]; 3],
+        v: [[[f32::NAN; GROUP_LANES]; 3]; 3],
     };
 
     #[inline]
@@ -278,19 +282,19 @@ impl Triangle4 {
     }
 }
 
-/// [`WatertightRay`]'s constants splatted to four lanes, for testing a [`Triangle4`].
+/// [`WatertightRay`]'s constants splatted to eight lanes, for testing a [`TriangleGroup`].
 #[derive(Clone, Copy, Debug)]
-pub struct WatertightRay4 {
+pub struct WatertightRayGroup {
     /// The origin's coordinates along (kx, ky, kz).
-    o: [Vec4; 3],
+    o: [F32x8; 3],
     /// (kx, ky, kz).
     k: [usize; 3],
-    sx: Vec4,
-    sy: Vec4,
-    sz: Vec4,
+    sx: F32x8,
+    sy: F32x8,
+    sz: F32x8,
 }
 
-impl WatertightRay4 {
+impl WatertightRayGroup {
     #[inline]
     pub fn new(ray: &WatertightRay) -> Self {
         let (kx, ky) = match ray.kz {
@@ -301,25 +305,25 @@ impl WatertightRay4 {
         let o = ray.o;
         Self {
             o: [
-                Vec4::splat(o[kx]),
-                Vec4::splat(o[ky]),
-                Vec4::splat(o[ray.kz]),
+                F32x8::splat(o[kx]),
+                F32x8::splat(o[ky]),
+                F32x8::splat(o[ray.kz]),
             ],
             k: [kx, ky, ray.kz],
-            sx: Vec4::splat(ray.sx),
-            sy: Vec4::splat(ray.sy),
-            sz: Vec4::splat(ray.sz),
+            sx: F32x8::splat(ray.sx),
+            sy: F32x8::splat(ray.sy),
+            sz: F32x8::splat(ray.sz),
         }
     }
 
-    /// The hit `(lane, t, b1, b2)` that testing the group's lanes 0, 1, 2, 3 in turn
+    /// The hit `(lane, t, b1, b2)` that testing the group's lanes 0, 1, ..., 7 in turn
     /// with [`WatertightRay::intersect`], lowering `t_max` at each hit, would keep last
     /// (the closest, the lowest lane among exact ties). With `ANY` it returns the first
     /// hitting lane instead, which is all an occlusion query needs.
     #[inline(always)]
     pub fn intersect<const ANY: bool>(
         &self,
-        tri: &Triangle4,
+        tri: &TriangleGroup,
         t_max: f32,
     ) -> Option<(usize, f32, f32, f32)> {
         // One copy of the code for every axis rotation (the rows are picked by index,
@@ -332,7 +336,7 @@ impl WatertightRay4 {
             return None;
         }
         let v = &tri.v;
-        let ld = |k: usize, a: usize, o: Vec4| Vec4::from_array(v[k][a]) - o;
+        let ld = |k: usize, a: usize, o: F32x8| F32x8::from_array(&v[k][a]) - o;
         let (az, bz, cz) = (
             ld(0, kz, self.o[2]),
             ld(1, kz, self.o[2]),
@@ -348,7 +352,7 @@ impl WatertightRay4 {
         let mut e0 = bx * cy - by * cx;
         let mut e1 = cx * ay - cy * ax;
         let mut e2 = ax * by - ay * bx;
-        let zero = Vec4::ZERO;
+        let zero = F32x8::splat(0.0);
         let on_edge = (e0.cmpeq(zero) | e1.cmpeq(zero) | e2.cmpeq(zero)).bitmask();
         if on_edge != 0 {
             (e0, e1, e2) = edges_in_double(on_edge, [ax, ay, bx, by, cx, cy], [e0, e1, e2]);
@@ -357,14 +361,14 @@ impl WatertightRay4 {
             & (e0.cmpgt(zero) | e1.cmpgt(zero) | e2.cmpgt(zero));
         let det = e0 + e1 + e2;
         let t_scaled = (e0 * az + e1 * bz + e2 * cz) * self.sz;
-        let tmax = Vec4::splat(t_max);
+        let tmax = F32x8::splat(t_max);
         let tmax_det = tmax * det;
         let neg = det.cmplt(zero) & (t_scaled.cmpge(zero) | t_scaled.cmplt(tmax_det));
         let pos = det.cmpgt(zero) & (t_scaled.cmple(zero) | t_scaled.cmpgt(tmax_det));
-        let inv_det = Vec4::ONE / det;
+        let inv_det = F32x8::splat(1.0) / det;
         let t = t_scaled * inv_det;
         let in_range = t.cmpgt(zero) & t.cmplt(tmax);
-        let miss: BVec4A = mixed | det.cmpeq(zero) | neg | pos;
+        let miss: M32x8 = mixed | det.cmpeq(zero) | neg | pos;
         let mask = (!miss & in_range).bitmask();
         if mask == 0 {
             return None;
@@ -405,17 +409,17 @@ impl WatertightRay4 {
 /// The scalar test's double-precision edge functions for the lanes in `lanes`.
 #[cold]
 #[inline(never)]
-fn edges_in_double(lanes: u32, p: [Vec4; 6], e: [Vec4; 3]) -> (Vec4, Vec4, Vec4) {
+fn edges_in_double(lanes: u32, p: [F32x8; 6], e: [F32x8; 3]) -> (F32x8, F32x8, F32x8) {
     let [ax, ay, bx, by, cx, cy] = p.map(|v| v.to_array().map(|x| x as f64));
     let mut e = e.map(|v| v.to_array());
-    for i in 0..4 {
+    for i in 0..GROUP_LANES {
         if lanes & (1 << i) != 0 {
             e[0][i] = (bx[i] * cy[i] - by[i] * cx[i]) as f32;
             e[1][i] = (cx[i] * ay[i] - cy[i] * ax[i]) as f32;
             e[2][i] = (ax[i] * by[i] - ay[i] * bx[i]) as f32;
         }
     }
-    let [e0, e1, e2] = e.map(Vec4::from_array);
+    let [e0, e1, e2] = e.map(|e| F32x8::from_array(&e));
     (e0, e1, e2)
 }
 
@@ -480,11 +484,11 @@ mod tests {
         assert_eq!(misses, 0);
     }
 
-    /// The scalar loop `WatertightRay4::intersect` must reproduce: lanes in order,
+    /// The scalar loop `WatertightRayGroup::intersect` must reproduce: lanes in order,
     /// `t_max` lowered at each hit; with `any`, the first hit.
     fn scalar_group(
         r: &WatertightRay,
-        tris: &[Option<[Vec3; 3]>; 4],
+        tris: &[Option<[Vec3; 3]>; GROUP_LANES],
         mut t_max: f32,
         any: bool,
     ) -> Option<(usize, f32, f32, f32)> {
@@ -502,8 +506,8 @@ mod tests {
         best
     }
 
-    fn group_of(tris: &[Option<[Vec3; 3]>; 4]) -> Triangle4 {
-        let mut g = Triangle4::EMPTY;
+    fn group_of(tris: &[Option<[Vec3; 3]>; GROUP_LANES]) -> TriangleGroup {
+        let mut g = TriangleGroup::EMPTY;
         for (lane, t) in tris.iter().enumerate() {
             if let Some(t) = t {
                 g.set(lane, *t);
@@ -515,9 +519,9 @@ mod tests {
     }
 
     /// Bit-identical results (lane, t, b1, b2) to the scalar loop, for closest and any hit.
-    fn check_group(o: Vec3, d: Vec3, tris: &[Option<[Vec3; 3]>; 4], t_max: f32) -> bool {
+    fn check_group(o: Vec3, d: Vec3, tris: &[Option<[Vec3; 3]>; GROUP_LANES], t_max: f32) -> bool {
         let r = WatertightRay::new(o, d);
-        let r4 = WatertightRay4::new(&r);
+        let r4 = WatertightRayGroup::new(&r);
         let g = group_of(tris);
         let bits = |h: Option<(usize, f32, f32, f32)>| {
             h.map(|(l, t, b1, b2)| (l, t.to_bits(), b1.to_bits(), b2.to_bits()))
@@ -538,13 +542,13 @@ mod tests {
     }
 
     #[test]
-    fn four_lane_test_matches_scalar_on_random_rays() {
+    fn group_test_matches_scalar_on_random_rays() {
         let mut rng = Pcg32::new(17, 3);
         let mut v = || Vec3::new(rng.uniform(), rng.uniform(), rng.uniform());
         let mut hits = 0;
         for i in 0..40_000 {
             let c = v() * 2.0 - 1.0;
-            let mut tris = [None; 4];
+            let mut tris = [None; GROUP_LANES];
             for (lane, t) in tris.iter_mut().enumerate() {
                 // Some lanes empty; nearby triangles so that several lanes hit.
                 if (i + lane) % 7 != 3 {
@@ -567,7 +571,7 @@ mod tests {
     /// precision fallback runs on some lanes only), axis-aligned rays, duplicate
     /// triangles (exact ties) and rotated vertex orders (near ties).
     #[test]
-    fn four_lane_test_matches_scalar_on_edges_and_ties() {
+    fn group_test_matches_scalar_on_edges_and_ties() {
         let q = [
             Vec3::new(0.0, 0.0, 1.0),
             Vec3::new(2.0, 0.0, 1.0),
@@ -577,7 +581,7 @@ mod tests {
         let (t0, t1) = ([q[0], q[1], q[2]], [q[0], q[2], q[3]]);
         let rot = |[a, b, c]: [Vec3; 3]| [b, c, a];
         let far = |t: [Vec3; 3]| t.map(|p| p + Vec3::new(0.0, 0.0, 1.5));
-        let sets: [[Option<[Vec3; 3]>; 4]; 6] = [
+        let quads: [[Option<[Vec3; 3]>; 4]; 6] = [
             [Some(t0), Some(t1), None, None],
             [Some(t1), None, Some(t0), Some(far(t0))],
             [Some(t0), Some(t0), Some(t1), Some(t1)],
@@ -585,6 +589,18 @@ mod tests {
             [Some(far(t1)), Some(rot(t1)), Some(t0), Some(rot(t0))],
             [None, None, None, Some(rot(t1))],
         ];
+        // Eight-lane groups: each quad beside the next one, and beside empty lanes.
+        let sets: Vec<[Option<[Vec3; 3]>; GROUP_LANES]> = (0..quads.len())
+            .flat_map(|i| {
+                let join = |a: &[Option<[Vec3; 3]>; 4], b: &[Option<[Vec3; 3]>; 4]| {
+                    std::array::from_fn(|l| if l < 4 { a[l] } else { b[l - 4] })
+                };
+                [
+                    join(&quads[i], &quads[(i + 1) % quads.len()]),
+                    join(&[None; 4], &quads[i]),
+                ]
+            })
+            .collect();
         let mut rng = Pcg32::new(5, 8);
         let mut hits = 0;
         for i in 0..20_000 {
@@ -618,12 +634,12 @@ mod tests {
     #[test]
     fn empty_group_is_never_hit() {
         for d in [Vec3::X, -Vec3::Y, Vec3::Z, Vec3::new(0.3, -0.2, 0.9)] {
-            let r4 = WatertightRay4::new(&WatertightRay::new(Vec3::new(0.1, 0.2, 0.3), d));
+            let r4 = WatertightRayGroup::new(&WatertightRay::new(Vec3::new(0.1, 0.2, 0.3), d));
             assert!(r4
-                .intersect::<false>(&Triangle4::EMPTY, f32::INFINITY)
+                .intersect::<false>(&TriangleGroup::EMPTY, f32::INFINITY)
                 .is_none());
             assert!(r4
-                .intersect::<true>(&Triangle4::EMPTY, f32::INFINITY)
+                .intersect::<true>(&TriangleGroup::EMPTY, f32::INFINITY)
                 .is_none());
         }
     }

@@ -1,0 +1,312 @@
+//! Eight-lane `f32` vectors for the accelerator's leaf test ([`F32x8`], masks [`M32x8`]).
+//!
+//! With AVX (any x86-64 built for a CPU that has it: this repository builds with
+//! `target-cpu=native`) a value is one 256-bit register; elsewhere it is two glam `Vec4`
+//! halves. Both perform the same IEEE single-precision operations lane by lane (no fused
+//! multiply-adds), so a computation gives bit-identical results on either path: only
+//! the speed differs. Comparisons are ordered and quiet, as glam's: any comparison with
+//! a NaN lane is false.
+
+use std::ops::{Add, BitAnd, BitOr, Div, Mul, Not, Sub};
+
+#[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
+mod imp {
+    //! SAFETY (every `unsafe` block here): this module is compiled only when the whole
+    //! build targets CPUs with AVX (the `cfg` above), so the AVX intrinsics can run; the
+    //! loads and stores go through references to eight `f32`, unaligned.
+    use std::arch::x86_64::*;
+
+    #[derive(Clone, Copy, Debug)]
+    #[repr(transparent)]
+    pub struct F(pub __m256);
+
+    #[derive(Clone, Copy, Debug)]
+    #[repr(transparent)]
+    pub struct M(pub __m256);
+
+    #[inline(always)]
+    pub fn splat(x: f32) -> F {
+        F(unsafe { _mm256_set1_ps(x) })
+    }
+    #[inline(always)]
+    pub fn load(a: &[f32; 8]) -> F {
+        F(unsafe { _mm256_loadu_ps(a.as_ptr()) })
+    }
+    #[inline(always)]
+    pub fn store(v: F) -> [f32; 8] {
+        let mut out = [0.0; 8];
+        unsafe { _mm256_storeu_ps(out.as_mut_ptr(), v.0) };
+        out
+    }
+    #[inline(always)]
+    pub fn add(a: F, b: F) -> F {
+        F(unsafe { _mm256_add_ps(a.0, b.0) })
+    }
+    #[inline(always)]
+    pub fn sub(a: F, b: F) -> F {
+        F(unsafe { _mm256_sub_ps(a.0, b.0) })
+    }
+    #[inline(always)]
+    pub fn mul(a: F, b: F) -> F {
+        F(unsafe { _mm256_mul_ps(a.0, b.0) })
+    }
+    #[inline(always)]
+    pub fn div(a: F, b: F) -> F {
+        F(unsafe { _mm256_div_ps(a.0, b.0) })
+    }
+    #[inline(always)]
+    pub fn eq(a: F, b: F) -> M {
+        M(unsafe { _mm256_cmp_ps::<_CMP_EQ_OQ>(a.0, b.0) })
+    }
+    #[inline(always)]
+    pub fn lt(a: F, b: F) -> M {
+        M(unsafe { _mm256_cmp_ps::<_CMP_LT_OQ>(a.0, b.0) })
+    }
+    #[inline(always)]
+    pub fn le(a: F, b: F) -> M {
+        M(unsafe { _mm256_cmp_ps::<_CMP_LE_OQ>(a.0, b.0) })
+    }
+    #[inline(always)]
+    pub fn and(a: M, b: M) -> M {
+        M(unsafe { _mm256_and_ps(a.0, b.0) })
+    }
+    #[inline(always)]
+    pub fn or(a: M, b: M) -> M {
+        M(unsafe { _mm256_or_ps(a.0, b.0) })
+    }
+    #[inline(always)]
+    pub fn not(a: M) -> M {
+        M(unsafe { _mm256_xor_ps(a.0, _mm256_castsi256_ps(_mm256_set1_epi32(-1))) })
+    }
+    #[inline(always)]
+    pub fn bitmask(a: M) -> u32 {
+        unsafe { _mm256_movemask_ps(a.0) as u32 }
+    }
+}
+
+#[cfg(not(all(target_arch = "x86_64", target_feature = "avx")))]
+mod imp {
+    use glam::{BVec4A, Vec4};
+
+    #[derive(Clone, Copy, Debug)]
+    pub struct F(pub [Vec4; 2]);
+
+    #[derive(Clone, Copy, Debug)]
+    pub struct M(pub [BVec4A; 2]);
+
+    #[inline(always)]
+    pub fn splat(x: f32) -> F {
+        F([Vec4::splat(x); 2])
+    }
+    #[inline(always)]
+    pub fn load(a: &[f32; 8]) -> F {
+        F([
+            Vec4::new(a[0], a[1], a[2], a[3]),
+            Vec4::new(a[4], a[5], a[6], a[7]),
+        ])
+    }
+    #[inline(always)]
+    pub fn store(v: F) -> [f32; 8] {
+        let (a, b) = (v.0[0].to_array(), v.0[1].to_array());
+        [a[0], a[1], a[2], a[3], b[0], b[1], b[2], b[3]]
+    }
+    #[inline(always)]
+    fn map(a: F, b: F, f: impl Fn(Vec4, Vec4) -> Vec4) -> F {
+        F([f(a.0[0], b.0[0]), f(a.0[1], b.0[1])])
+    }
+    #[inline(always)]
+    fn cmp(a: F, b: F, f: impl Fn(Vec4, Vec4) -> BVec4A) -> M {
+        M([f(a.0[0], b.0[0]), f(a.0[1], b.0[1])])
+    }
+    #[inline(always)]
+    pub fn add(a: F, b: F) -> F {
+        map(a, b, |a, b| a + b)
+    }
+    #[inline(always)]
+    pub fn sub(a: F, b: F) -> F {
+        map(a, b, |a, b| a - b)
+    }
+    #[inline(always)]
+    pub fn mul(a: F, b: F) -> F {
+        map(a, b, |a, b| a * b)
+    }
+    #[inline(always)]
+    pub fn div(a: F, b: F) -> F {
+        map(a, b, |a, b| a / b)
+    }
+    #[inline(always)]
+    pub fn eq(a: F, b: F) -> M {
+        cmp(a, b, Vec4::cmpeq)
+    }
+    #[inline(always)]
+    pub fn lt(a: F, b: F) -> M {
+        cmp(a, b, Vec4::cmplt)
+    }
+    #[inline(always)]
+    pub fn le(a: F, b: F) -> M {
+        cmp(a, b, Vec4::cmple)
+    }
+    #[inline(always)]
+    pub fn and(a: M, b: M) -> M {
+        M([a.0[0] & b.0[0], a.0[1] & b.0[1]])
+    }
+    #[inline(always)]
+    pub fn or(a: M, b: M) -> M {
+        M([a.0[0] | b.0[0], a.0[1] | b.0[1]])
+    }
+    #[inline(always)]
+    pub fn not(a: M) -> M {
+        M([!a.0[0], !a.0[1]])
+    }
+    #[inline(always)]
+    pub fn bitmask(a: M) -> u32 {
+        a.0[0].bitmask() | a.0[1].bitmask() << 4
+    }
+}
+
+/// Eight `f32` lanes.
+#[derive(Clone, Copy, Debug)]
+pub struct F32x8(imp::F);
+
+/// Eight lane masks, from comparing [`F32x8`]s.
+#[derive(Clone, Copy, Debug)]
+pub struct M32x8(imp::M);
+
+impl F32x8 {
+    #[inline(always)]
+    pub fn splat(x: f32) -> Self {
+        Self(imp::splat(x))
+    }
+
+    #[inline(always)]
+    pub fn from_array(a: &[f32; 8]) -> Self {
+        Self(imp::load(a))
+    }
+
+    #[inline(always)]
+    pub fn to_array(self) -> [f32; 8] {
+        imp::store(self.0)
+    }
+
+    #[inline(always)]
+    pub fn cmpeq(self, o: Self) -> M32x8 {
+        M32x8(imp::eq(self.0, o.0))
+    }
+
+    #[inline(always)]
+    pub fn cmplt(self, o: Self) -> M32x8 {
+        M32x8(imp::lt(self.0, o.0))
+    }
+
+    #[inline(always)]
+    pub fn cmple(self, o: Self) -> M32x8 {
+        M32x8(imp::le(self.0, o.0))
+    }
+
+    #[inline(always)]
+    pub fn cmpgt(self, o: Self) -> M32x8 {
+        o.cmplt(self)
+    }
+
+    #[inline(always)]
+    pub fn cmpge(self, o: Self) -> M32x8 {
+        o.cmple(self)
+    }
+}
+
+impl M32x8 {
+    /// Bit i set if lane i is true.
+    #[inline(always)]
+    pub fn bitmask(self) -> u32 {
+        imp::bitmask(self.0)
+    }
+}
+
+macro_rules! binop {
+    ($tr:ident, $f:ident, $t:ty, $imp:path) => {
+        impl $tr for $t {
+            type Output = $t;
+            #[inline(always)]
+            fn $f(self, o: $t) -> $t {
+                Self($imp(self.0, o.0))
+            }
+        }
+    };
+}
+
+binop!(Add, add, F32x8, imp::add);
+binop!(Sub, sub, F32x8, imp::sub);
+binop!(Mul, mul, F32x8, imp::mul);
+binop!(Div, div, F32x8, imp::div);
+binop!(BitAnd, bitand, M32x8, imp::and);
+binop!(BitOr, bitor, M32x8, imp::or);
+
+impl Not for M32x8 {
+    type Output = M32x8;
+    #[inline(always)]
+    fn not(self) -> M32x8 {
+        M32x8(imp::not(self.0))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every operation agrees bit for bit with the scalar one, NaN and infinities
+    /// included, on whichever representation this build uses.
+    #[test]
+    fn lanes_match_scalar_arithmetic() {
+        let vals = [
+            0.0,
+            -0.0,
+            1.0,
+            -2.5,
+            3.0e-39,
+            f32::MAX,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+            0.1,
+            7.0,
+            -1e20,
+        ];
+        for s in 0..vals.len() {
+            let a: [f32; 8] = std::array::from_fn(|i| vals[(s + i) % vals.len()]);
+            let b: [f32; 8] = std::array::from_fn(|i| vals[(3 * s + 5 * i + 1) % vals.len()]);
+            let (x, y) = (F32x8::from_array(&a), F32x8::from_array(&b));
+            assert_eq!(x.to_array().map(f32::to_bits), a.map(f32::to_bits));
+            let ops: [(F32x8, fn(f32, f32) -> f32); 4] = [
+                (x + y, |a, b| a + b),
+                (x - y, |a, b| a - b),
+                (x * y, |a, b| a * b),
+                (x / y, |a, b| a / b),
+            ];
+            for (v, f) in ops {
+                let got = v.to_array();
+                for i in 0..8 {
+                    let want = f(a[i], b[i]);
+                    assert!(
+                        got[i].to_bits() == want.to_bits() || got[i].is_nan() && want.is_nan(),
+                        "lane {i}: {} vs {want}",
+                        got[i]
+                    );
+                }
+            }
+            let mask = |f: fn(&f32, &f32) -> bool| {
+                (0..8).fold(0, |m, i| m | (f(&a[i], &b[i]) as u32) << i)
+            };
+            assert_eq!(x.cmpeq(y).bitmask(), mask(|a, b| a == b));
+            assert_eq!(x.cmplt(y).bitmask(), mask(|a, b| a < b));
+            assert_eq!(x.cmple(y).bitmask(), mask(|a, b| a <= b));
+            assert_eq!(x.cmpgt(y).bitmask(), mask(|a, b| a > b));
+            assert_eq!(x.cmpge(y).bitmask(), mask(|a, b| a >= b));
+            let (p, q) = (x.cmplt(y), x.cmpeq(y));
+            let (mp, mq) = (p.bitmask(), q.bitmask());
+            assert_eq!((p | q).bitmask(), mp | mq);
+            assert_eq!((p & q).bitmask(), mp & mq);
+            assert_eq!((!p).bitmask(), !mp & 0xff);
+        }
+        assert_eq!(F32x8::splat(2.0).to_array(), [2.0; 8]);
+    }
+}
