@@ -14,7 +14,8 @@ pub struct DistantLight {
     pub w: Vec3,
     pub l: Spectrum,
     pub scale: f32,
-    /// The scene's bounding-sphere radius, set by `Light::preprocess`.
+    /// The scene's bounding sphere (centre and radius), set by `Light::preprocess`.
+    pub scene_center: Vec3,
     pub scene_radius: f32,
 }
 

@@ -4,6 +4,7 @@
 //! power-proportional light selection.
 
 pub mod distant;
+pub mod emission;
 pub mod infinite;
 pub mod mapping;
 pub mod moving;
@@ -12,6 +13,7 @@ pub mod spot;
 pub mod volume;
 
 pub use distant::DistantLight;
+pub use emission::LightLeSample;
 pub use infinite::{ImageInfiniteLight, UniformInfiniteLight};
 pub use mapping::EnvMapping;
 pub use moving::{MovingAreaLight, MovingLight};
@@ -141,14 +143,14 @@ impl Light {
 
     /// pbrt-v4's `Preprocess`: lights at infinity need the scene's bounding sphere.
     pub fn preprocess(&mut self, scene_bounds: &Bounds3) {
-        let (_, r) = scene_bounds.bounding_sphere();
+        let (c, r) = scene_bounds.bounding_sphere();
         match self {
-            Light::Distant(l) => l.scene_radius = r,
+            Light::Distant(l) => (l.scene_center, l.scene_radius) = (c, r),
             Light::UniformInfinite(l) => l.scene_radius = r,
             Light::ImageInfinite(l) => Arc::make_mut(l).scene_radius = r,
             Light::Moving(l) => {
                 if let Light::Distant(d) = &mut Arc::make_mut(l).light {
-                    d.scene_radius = r;
+                    (d.scene_center, d.scene_radius) = (c, r);
                 }
             }
             _ => {}

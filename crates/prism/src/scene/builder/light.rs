@@ -176,6 +176,7 @@ impl Builder {
             w,
             l,
             scale,
+            scene_center: glam::Vec3::ZERO,
             scene_radius: 0.0,
         }));
         Ok(())
