@@ -35,6 +35,21 @@ pub struct CameraRay {
     pub weight: f32,
 }
 
+/// A point of the lens seen from a point of the scene ([`Camera::sample_wi`]).
+#[derive(Clone, Copy, Debug)]
+pub struct CameraWiSample {
+    /// Unit direction from the scene point towards the lens point.
+    pub wi: Vec3,
+    /// Importance arriving along `wi` (pbrt-v4's `We`).
+    pub we: f32,
+    /// Where the ray from the lens point through the scene point lands on the film.
+    pub p_raster: Vec2,
+    /// Solid-angle density of `wi` at the scene point (pbrt-v4's convention for a
+    /// pinhole: distance^2 / cos, as if the lens had unit area).
+    pub pdf: f32,
+    pub p_lens: Vec3,
+}
+
 /// How camera space maps to rays (pbrt-v4's `PerspectiveCamera` and
 /// `OrthographicCamera`, sections 5.2.1 and 5.2.2).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -246,6 +261,101 @@ impl Camera {
         self.to_world(o, d, time)
     }
 
+    /// Whether the camera's importance ([`Camera::we`], [`Camera::sample_wi`]) is
+    /// available, as pbrt-v4 has it: a perspective camera with a pinhole or a circular
+    /// thin lens (not the orthographic or realistic cameras, nor shaped apertures).
+    pub fn has_importance(&self) -> bool {
+        self.projection == Projection::Perspective
+            && self.realistic.is_none()
+            && (self.lens_radius == 0.0 || matches!(self.aperture, Aperture::Circle))
+    }
+
+    /// pbrt-v4's `PerspectiveCamera::We` (PBR book 4th ed. section 16.1.1): the
+    /// importance a world-space ray leaving a point of the lens carries, normalised so
+    /// that its integral over the lens area and the directions towards the film,
+    /// weighted by cos(theta), is 1, with the raster position the ray images to; `None`
+    /// off the film or behind the camera. Only for cameras with [`Camera::has_importance`].
+    pub fn we(&self, ray: &Ray) -> Option<(f32, Vec2)> {
+        let camera_from_world = self.world_from_camera_at(ray.time).inverse();
+        let o = camera_from_world.point(ray.o);
+        let d = camera_from_world.vector(ray.d).normalize_or_zero();
+        let cos = d.z;
+        if cos <= 0.0 {
+            return None;
+        }
+        // Where the ray meets the plane of focus (z = 1 for a pinhole), and that point
+        // seen from the lens centre on the z = 1 plane: the screen position.
+        let z_focus = if self.lens_radius > 0.0 {
+            self.focal_distance
+        } else {
+            1.0
+        };
+        let p_focus = o + d * ((z_focus - o.z) / cos);
+        let (sx, sy) = (p_focus.x / z_focus, p_focus.y / z_focus);
+        let [x0, x1, y0, y1] = self.window;
+        let raster = Vec2::new(
+            (sx - x0) / (x1 - x0) * self.resolution.0 as f32,
+            (y1 - sy) / (y1 - y0) * self.resolution.1 as f32,
+        );
+        let (w, h) = (self.resolution.0 as f32, self.resolution.1 as f32);
+        if !(raster.x >= 0.0 && raster.x < w && raster.y >= 0.0 && raster.y < h) {
+            return None;
+        }
+        let area = ((x1 - x0) * (y1 - y0)).abs();
+        let cos2 = cos * cos;
+        Some((1.0 / (area * self.lens_area() * cos2 * cos2), raster))
+    }
+
+    /// pbrt-v4's `PerspectiveCamera::SampleWi`: a point of the lens seen from the
+    /// world-space point `p_ref` at `time`, from `u`, with the importance arriving along
+    /// it and its solid-angle density at `p_ref`. Only for cameras with
+    /// [`Camera::has_importance`].
+    pub fn sample_wi(&self, p_ref: Vec3, u: Vec2, time: f32) -> Option<CameraWiSample> {
+        let world_from_camera = self.world_from_camera_at(time);
+        let lens = self.lens_radius * self.aperture.sample(u);
+        let p_lens = world_from_camera.point(Vec3::new(lens.x, lens.y, 0.0));
+        let n_lens = world_from_camera.vector(Vec3::Z).normalize_or_zero();
+        let to_lens = p_lens - p_ref;
+        let dist2 = to_lens.length_squared();
+        if dist2 == 0.0 {
+            return None;
+        }
+        let wi = to_lens / dist2.sqrt();
+        let cos = n_lens.dot(wi).abs();
+        if cos == 0.0 {
+            return None;
+        }
+        let (we, p_raster) = self.we(&Ray {
+            o: p_lens,
+            d: -wi,
+            time,
+        })?;
+        Some(CameraWiSample {
+            wi,
+            we,
+            p_raster,
+            pdf: dist2 / (cos * self.lens_area()),
+            p_lens,
+        })
+    }
+
+    /// The lens's area (1 for a pinhole, pbrt-v4's convention).
+    fn lens_area(&self) -> f32 {
+        if self.lens_radius > 0.0 {
+            std::f32::consts::PI * self.lens_radius * self.lens_radius
+        } else {
+            1.0
+        }
+    }
+
+    /// The world-from-camera transform at `time`.
+    fn world_from_camera_at(&self, time: f32) -> Transform {
+        match &self.motion {
+            Some(m) => m.at(time),
+            None => self.world_from_camera,
+        }
+    }
+
     /// A camera-space ray at `time` in world space.
     #[inline]
     fn to_world(&self, o: Vec3, d: Vec3, time: f32) -> Ray {
@@ -320,5 +430,132 @@ mod tests {
             pts.push(r.at(t));
         }
         assert!((pts[0] - pts[1]).length() < 1e-4 && (pts[0] - pts[2]).length() < 1e-4);
+    }
+
+    fn importance_cameras() -> Vec<Camera> {
+        // pbrt scenes mirror x (Scale -1 1 1) before a LookAt; the importance must not care.
+        let look = Transform::look_at(Vec3::new(0.5, 1.0, -3.0), Vec3::new(0.0, 0.2, 0.0), Vec3::Y)
+            .unwrap()
+            .inverse();
+        let mirrored = look.compose(&Transform::scale(Vec3::new(-1.0, 1.0, 1.0)).unwrap());
+        let mut cams = Vec::new();
+        for t in [look, mirrored] {
+            for (lens, focus) in [(0.0, 1.0), (0.15, 2.5)] {
+                cams.push(Camera::perspective(
+                    t,
+                    (120, 80),
+                    35.0,
+                    Camera::default_screen((120, 80)),
+                    lens,
+                    focus,
+                ));
+            }
+        }
+        cams
+    }
+
+    #[test]
+    fn importance_finds_the_raster_point_of_camera_rays() {
+        let mut rng = crate::sampling::Pcg32::new(1, 2);
+        for c in importance_cameras() {
+            assert!(c.has_importance());
+            for _ in 0..2000 {
+                let s = CameraSample {
+                    p_film: Vec2::new(rng.uniform() * 120.0, rng.uniform() * 80.0),
+                    p_lens: Vec2::new(rng.uniform(), rng.uniform()),
+                    time: 0.0,
+                };
+                let r = c.generate_ray(&s);
+                let (we, raster) = c.we(&r).expect("a camera ray has importance");
+                assert!(we > 0.0);
+                assert!((raster - s.p_film).length() < 2e-3, "{raster} {}", s.p_film);
+            }
+            // Backwards rays carry none.
+            let r = c.generate_ray(&CameraSample {
+                p_film: Vec2::new(60.0, 40.0),
+                p_lens: Vec2::splat(0.5),
+                time: 0.0,
+            });
+            assert!(c.we(&Ray { d: -r.d, ..r }).is_none());
+        }
+    }
+
+    /// pbrt-v4's normalisation: the integral of We cos(theta) over the lens area and all
+    /// directions is 1. Uniform directions over the sphere (and lens points by area);
+    /// the tolerance is 4 standard errors of the estimate, measured from its samples.
+    #[test]
+    fn importance_integrates_to_one() {
+        let mut rng = crate::sampling::Pcg32::new(3, 4);
+        for c in importance_cameras() {
+            let wfc = c.world_from_camera;
+            let n = 400_000;
+            let (mut sum, mut sum2) = (0.0f64, 0.0f64);
+            for _ in 0..n {
+                let u = Vec2::new(rng.uniform(), rng.uniform());
+                let lens = c.lens_radius * crate::sampling::warp::sample_uniform_disk_concentric(u);
+                let o = wfc.point(Vec3::new(lens.x, lens.y, 0.0));
+                let d = crate::sampling::warp::sample_uniform_sphere(Vec2::new(
+                    rng.uniform(),
+                    rng.uniform(),
+                ));
+                let d = wfc.vector(d).normalize();
+                let v = match c.we(&Ray { o, d, time: 0.0 }) {
+                    Some((we, _)) => {
+                        let cos = wfc.vector(Vec3::Z).normalize().dot(d);
+                        (we * cos) as f64 * 4.0 * std::f64::consts::PI * c.lens_area() as f64
+                    }
+                    None => 0.0,
+                };
+                sum += v;
+                sum2 += v * v;
+            }
+            let mean = sum / n as f64;
+            let se = ((sum2 / n as f64 - mean * mean) / n as f64).sqrt();
+            assert!((mean - 1.0).abs() < 4.0 * se, "mean {mean} se {se}");
+        }
+    }
+
+    #[test]
+    fn sampled_lens_points_image_the_reference_point() {
+        let mut rng = crate::sampling::Pcg32::new(5, 6);
+        for c in importance_cameras() {
+            let mut seen = 0;
+            for _ in 0..2000 {
+                // Points around the look-at target, most of them in view.
+                let p = Vec3::new(
+                    rng.uniform() * 2.0 - 1.0,
+                    rng.uniform() * 1.4 - 0.5,
+                    rng.uniform() * 2.0 - 1.0,
+                );
+                let u = Vec2::new(rng.uniform(), rng.uniform());
+                let Some(s) = c.sample_wi(p, u, 0.0) else {
+                    continue;
+                };
+                seen += 1;
+                assert!((s.p_lens + -s.wi * (s.p_lens - p).length() - p).length() < 1e-4);
+                // The camera ray through that raster point and lens sample passes p.
+                let r = c.generate_ray(&CameraSample {
+                    p_film: s.p_raster,
+                    p_lens: u,
+                    time: 0.0,
+                });
+                assert!((r.o - s.p_lens).length() < 1e-4);
+                let t = (p - r.o).dot(r.d);
+                assert!(
+                    (r.at(t) - p).length() < 1e-3 * t.max(1.0),
+                    "{} vs {p}",
+                    r.at(t)
+                );
+                let cos = c
+                    .world_from_camera
+                    .vector(Vec3::Z)
+                    .normalize()
+                    .dot(s.wi)
+                    .abs();
+                let d2 = (s.p_lens - p).length_squared();
+                assert!((s.pdf - d2 / (cos * c.lens_area())).abs() <= 1e-4 * s.pdf);
+            }
+            assert!(seen > 500, "{seen}");
+        }
     }
 }
