@@ -4,8 +4,8 @@
 //! image is bit-identical for any thread count.
 
 use crate::camera::CameraSample;
-use crate::film::{Film, Filter, FilterSampler, Pixel, SpectralBuckets};
-use crate::integrator::{path, volpath, RayCounter};
+use crate::film::{clamped_rgb, Film, Filter, FilterSampler, Pixel, SpectralBuckets};
+use crate::integrator::{lightpath, path, volpath, RayCounter};
 use crate::sampling::Sampler;
 use crate::scene::{IntegratorKind, Scene};
 use crate::spectrum::{SampledSpectrum, SampledWavelengths};
@@ -57,6 +57,9 @@ pub fn render(
     progress: &dyn Progress,
     cancel: &AtomicBool,
 ) -> (Film, RenderStats) {
+    if scene.settings.integrator == IntegratorKind::LightPath {
+        return render_light_paths(scene, opts, progress, cancel);
+    }
     let start = Instant::now();
     // Pixels are addressed in full-image coordinates (so a crop renders exactly the
     // pixels of the full render); the film holds the pixel bounds only.
@@ -297,12 +300,140 @@ fn trace(
             let l = match scene.settings.integrator {
                 IntegratorKind::Path => path::li(scene, c.ray, &mut lambda, sampler, counter),
                 IntegratorKind::VolPath => volpath::li(scene, c.ray, &mut lambda, sampler, counter),
+                IntegratorKind::LightPath => unreachable!("light paths start at the lights"),
             };
             l * (c.weight * scene.settings.exposure)
         }
         None => SampledSpectrum::splat(0.0),
     };
     (l, lambda)
+}
+
+/// Light tracing splats anywhere on the film, so the pixel samples (each starts one
+/// light path) are split into this many bands of rows, each splatting into its own
+/// image; the images are added in band order, so the result does not depend on the
+/// thread count. (It bounds the parallelism of light tracing and costs this many extra
+/// images of memory.)
+const LIGHT_PATH_BANDS: u32 = 8;
+
+/// `render` for the light tracer (`integrator::lightpath`): the film's pixels hold the
+/// filter-weighted sums of the splats, and a weight of spp times the filter's integral,
+/// pbrt-v4's splat normalisation.
+fn render_light_paths(
+    scene: &Scene,
+    opts: &RenderOptions,
+    progress: &dyn Progress,
+    cancel: &AtomicBool,
+) -> (Film, RenderStats) {
+    let start = Instant::now();
+    let [bx, by, _, _] = scene.settings.pixel_bounds;
+    let (w, h) = scene.settings.image_size();
+    let mut film = Film::new(w, h);
+    let filter = scene.settings.filter;
+    let radius = filter.radius();
+    let integral = filter.integral() as f64;
+    let spp = opts.spp.max(1);
+    let total = w as u64 * h as u64 * spp as u64;
+    let bands = LIGHT_PATH_BANDS.min(h.max(1));
+    let done = AtomicU64::new(0);
+    let mut stats = RenderStats::default();
+    let mut rays = RayCounter::default();
+    let (mut first, mut pass) = (0u32, 1u32);
+    while first < spp {
+        let count = pass.min(spp - first);
+        let interrupted = AtomicBool::new(false);
+        let results: Vec<(Vec<[f32; 3]>, u64, RayCounter)> = (0..bands)
+            .into_par_iter()
+            .map(|band| {
+                let mut image = vec![[0.0f32; 3]; (w * h) as usize];
+                let (mut bad, mut counter) = (0u64, RayCounter::default());
+                let mut sampler = Sampler::new(scene.settings.sampler, spp, opts.seed);
+                let (y0, y1) = (band * h / bands, (band + 1) * h / bands);
+                let mut splat = |p: Vec2, l: SampledSpectrum, lambda: &SampledWavelengths| {
+                    if !l.is_finite() {
+                        bad += 1;
+                        return;
+                    }
+                    let rgb = clamped_rgb(
+                        l * scene.settings.exposure,
+                        lambda,
+                        scene.settings.max_component,
+                    );
+                    // The pixels whose centres lie within the filter's radius of p.
+                    let p = p - Vec2::new(bx as f32, by as f32);
+                    let lo = (p - radius - 0.5).ceil().max(Vec2::ZERO);
+                    let hi = (p + radius - 0.5)
+                        .floor()
+                        .min(Vec2::new(w as f32 - 1.0, h as f32 - 1.0));
+                    let mut y = lo.y;
+                    while y <= hi.y {
+                        let mut x = lo.x;
+                        while x <= hi.x {
+                            let wt = filter.eval(p - Vec2::new(x + 0.5, y + 0.5));
+                            let px = &mut image[(y as u32 * w + x as u32) as usize];
+                            for c in 0..3 {
+                                px[c] += wt * rgb[c];
+                            }
+                            x += 1.0;
+                        }
+                        y += 1.0;
+                    }
+                };
+                for y in y0..y1 {
+                    if cancel.load(Ordering::Relaxed) {
+                        interrupted.store(true, Ordering::Relaxed);
+                        break;
+                    }
+                    for x in 0..w {
+                        for s in first..first + count {
+                            sampler.start_pixel_sample((x + bx, y + by), s);
+                            let mut lambda = SampledWavelengths::sample_visible(sampler.get_1d());
+                            lightpath::trace(
+                                scene,
+                                &mut lambda,
+                                &mut sampler,
+                                &mut counter,
+                                &mut splat,
+                            );
+                        }
+                    }
+                    let n = w as u64 * count as u64;
+                    progress.update(done.fetch_add(n, Ordering::Relaxed) + n, total);
+                }
+                (image, bad, counter)
+            })
+            .collect();
+        if interrupted.load(Ordering::Relaxed) {
+            // The pass is incomplete: the film keeps the passes before it.
+            stats.interrupted = true;
+            break;
+        }
+        for (image, bad, counter) in &results {
+            for (f, v) in film.pixels.iter_mut().zip(image) {
+                for c in 0..3 {
+                    f.rgb_sum[c] += v[c] as f64;
+                }
+            }
+            stats.non_finite += bad;
+            rays.add(counter);
+        }
+        for f in &mut film.pixels {
+            f.weight_sum += count as f64 * integral;
+            f.samples += count;
+        }
+        first += count;
+        stats.spp_done = first;
+        pass = (pass * 2).min(16);
+        if let Some(limit) = opts.time_limit {
+            if start.elapsed() >= limit {
+                break;
+            }
+        }
+    }
+    stats.samples = film.samples_taken();
+    stats.rays = rays.total();
+    stats.seconds = start.elapsed().as_secs_f64();
+    (film, stats)
 }
 
 /// The most pixels along an axis one sample splats to.

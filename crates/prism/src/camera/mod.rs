@@ -79,6 +79,11 @@ pub struct Camera {
     /// The keyframed world-from-camera transform of a moving camera (`world_from_camera`
     /// is then its first keyframe).
     pub motion: Option<Arc<AnimatedTransform>>,
+    /// How far beyond the image (in pixels) film samples reach: the pixel filter's
+    /// radius less half a pixel (set with the film). Importance ([`Camera::we`]) covers
+    /// this margin too, as pbrt-v4's film sample bounds do, so that light tracing reaches
+    /// the same film positions as camera samples.
+    pub film_margin: Vec2,
     /// The traced lens system of a realistic camera (`projection` is then Perspective
     /// and `window` the paraxial pinhole equivalent, used only by `generate_ray`).
     pub realistic: Option<Arc<LensSystem>>,
@@ -125,6 +130,7 @@ impl Camera {
             shutter_open: 0.0,
             shutter_close: 1.0,
             motion: None,
+            film_margin: Vec2::ZERO,
             realistic: None,
         }
     }
@@ -170,6 +176,7 @@ impl Camera {
             shutter_open: 0.0,
             shutter_close: 1.0,
             motion: None,
+            film_margin: Vec2::ZERO,
             realistic: None,
         }
     }
@@ -274,8 +281,9 @@ impl Camera {
     /// importance a world-space ray leaving a point of the lens carries, normalised so
     /// that its integral over the lens area and the directions towards the film,
     /// weighted by cos(theta), is 1, with the raster position the ray images to; `None`
-    /// off the film or behind the camera. Only for cameras with [`Camera::has_importance`].
+    /// off the film (beyond `film_margin`) or behind the camera. Only for cameras with [`Camera::has_importance`].
     pub fn we(&self, ray: &Ray) -> Option<(f32, Vec2)> {
+        debug_assert!(self.has_importance());
         let camera_from_world = self.world_from_camera_at(ray.time).inverse();
         let o = camera_from_world.point(ray.o);
         let d = camera_from_world.vector(ray.d).normalize_or_zero();
@@ -298,7 +306,8 @@ impl Camera {
             (y1 - sy) / (y1 - y0) * self.resolution.1 as f32,
         );
         let (w, h) = (self.resolution.0 as f32, self.resolution.1 as f32);
-        if !(raster.x >= 0.0 && raster.x < w && raster.y >= 0.0 && raster.y < h) {
+        let m = self.film_margin;
+        if !(raster.x >= -m.x && raster.x < w + m.x && raster.y >= -m.y && raster.y < h + m.y) {
             return None;
         }
         let area = ((x1 - x0) * (y1 - y0)).abs();
@@ -546,16 +555,77 @@ mod tests {
                     "{} vs {p}",
                     r.at(t)
                 );
-                let cos = c
-                    .world_from_camera
-                    .vector(Vec3::Z)
-                    .normalize()
-                    .dot(s.wi)
-                    .abs();
-                let d2 = (s.p_lens - p).length_squared();
-                assert!((s.pdf - d2 / (cos * c.lens_area())).abs() <= 1e-4 * s.pdf);
             }
             assert!(seen > 500, "{seen}");
         }
+    }
+
+    /// `sample_wi`'s density is a solid-angle density: the mean of 1 / pdf over lens
+    /// samples is the solid angle of the lens seen from the point, here on the axis at
+    /// distance d: 2 pi (1 - d / sqrt(d^2 + r^2)).
+    #[test]
+    fn lens_sampling_density_is_per_solid_angle() {
+        for c in importance_cameras()
+            .into_iter()
+            .filter(|c| c.lens_radius > 0.0)
+        {
+            let wfc = c.world_from_camera;
+            let d = 0.4;
+            let p = wfc.point(Vec3::new(0.0, 0.0, d));
+            let n = 64;
+            let mut sum = 0.0f64;
+            for i in 0..n {
+                for j in 0..n {
+                    let u = Vec2::new((i as f32 + 0.5) / n as f32, (j as f32 + 0.5) / n as f32);
+                    let s = c.sample_wi(p, u, 0.0).expect("the axis point is in view");
+                    sum += 1.0 / s.pdf as f64;
+                }
+            }
+            let r = c.lens_radius as f64;
+            let want = 2.0
+                * std::f64::consts::PI
+                * (1.0 - d as f64 / (d as f64 * d as f64 + r * r).sqrt());
+            let got = sum / (n * n) as f64;
+            assert!((got / want - 1.0).abs() < 2e-3, "{got} vs {want}");
+        }
+    }
+
+    /// A moving camera images its rays by the transform at the ray's time, and film
+    /// samples up to `film_margin` beyond the image keep their importance.
+    #[test]
+    fn importance_follows_camera_motion_and_the_film_margin() {
+        let a = Transform::look_at(Vec3::new(0.0, 0.0, -3.0), Vec3::ZERO, Vec3::Y)
+            .unwrap()
+            .inverse();
+        let b = Transform::look_at(Vec3::new(1.0, 0.5, -3.0), Vec3::new(0.3, 0.0, 0.0), Vec3::Y)
+            .unwrap()
+            .inverse();
+        let mut c = Camera::perspective(
+            a,
+            (64, 48),
+            40.0,
+            Camera::default_screen((64, 48)),
+            0.1,
+            2.0,
+        );
+        c.motion = Some(Arc::new(AnimatedTransform::new(&[0.0, 1.0], &[a, b])));
+        c.film_margin = Vec2::splat(1.0);
+        let mut rng = crate::sampling::Pcg32::new(8, 9);
+        for _ in 0..1000 {
+            let s = CameraSample {
+                p_film: Vec2::new(rng.uniform() * 66.0 - 1.0, rng.uniform() * 50.0 - 1.0),
+                p_lens: Vec2::new(rng.uniform(), rng.uniform()),
+                time: rng.uniform(),
+            };
+            let r = c.generate_ray(&s);
+            let (_, raster) = c.we(&r).expect("within the margin");
+            assert!((raster - s.p_film).length() < 2e-3, "{raster} {}", s.p_film);
+        }
+        let r = c.generate_ray(&CameraSample {
+            p_film: Vec2::new(-1.5, 10.0),
+            p_lens: Vec2::splat(0.5),
+            time: 0.3,
+        });
+        assert!(c.we(&r).is_none());
     }
 }

@@ -46,6 +46,20 @@ impl Filter {
         }
     }
 
+    /// The filter's (signed) integral over its support, pbrt-v4's `Filter::Integral`
+    /// (midpoint rule, 4096 steps per axis: the filters are separable).
+    pub fn integral(&self) -> f32 {
+        let r = self.radius();
+        let axis = |a: usize| {
+            let n = 4096;
+            let h = 2.0 * r[a] as f64 / n as f64;
+            (0..n)
+                .map(|i| self.eval_axis(a, (-r[a] as f64 + (i as f64 + 0.5) * h) as f32) as f64 * h)
+                .sum::<f64>()
+        };
+        (axis(0) * axis(1)) as f32
+    }
+
     pub fn eval(&self, p: Vec2) -> f32 {
         match *self {
             Filter::Box { radius } => {

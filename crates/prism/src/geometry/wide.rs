@@ -4,8 +4,8 @@
 //! `target-cpu=native`) a value is one 256-bit register; elsewhere it is two glam `Vec4`
 //! halves. Both perform the same IEEE single-precision operations lane by lane (no fused
 //! multiply-adds), so a computation gives bit-identical results on either path: only
-//! the speed differs. Comparisons are ordered and quiet, as glam's: any comparison with
-//! a NaN lane is false.
+//! the speed differs. Comparisons are ordered (any comparison with a NaN lane is false),
+//! with the same results as glam's.
 
 use std::ops::{Add, BitAnd, BitOr, Div, Mul, Not, Sub};
 

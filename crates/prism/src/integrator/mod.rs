@@ -1,5 +1,6 @@
 //! Light transport algorithms.
 
+pub mod lightpath;
 pub mod path;
 pub mod volpath;
 

@@ -37,6 +37,8 @@ pub struct LightLeSample {
     pub pdf_dir: f32,
     /// The emitting surface's normal (zero for point and distant lights).
     pub n: Vec3,
+    /// The point on the light (the ray's origin before its offset off a surface).
+    pub p: Vec3,
 }
 
 impl LightLeSample {
@@ -79,6 +81,28 @@ impl Light {
         (s.pdf_pos > 0.0 && s.pdf_dir > 0.0 && !s.l.is_zero()).then_some(s)
     }
 
+    /// Whether `sample_le` can start light paths from this light.
+    pub fn can_sample_le(&self) -> bool {
+        matches!(
+            self,
+            Light::Point(_) | Light::Spot(_) | Light::Distant(_) | Light::DiffuseArea(_)
+        )
+    }
+
+    /// The light's kind, for messages.
+    pub fn kind_name(&self) -> &'static str {
+        match self {
+            Light::Point(_) => "a point light",
+            Light::Spot(_) => "a spot light",
+            Light::Distant(_) => "a distant light",
+            Light::DiffuseArea(_) => "an area light",
+            Light::UniformInfinite(_) | Light::ImageInfinite(_) => "an infinite light",
+            Light::Moving(_) => "a moving light",
+            Light::MovingArea(_) => "a moving area light",
+            Light::Volume(_) => "an emissive medium",
+        }
+    }
+
     /// The densities `(pdf_pos, pdf_dir)` with which `sample_le` gives a ray leaving the
     /// light in the unit direction `w` (from a point with normal `n` on an area light).
     /// As pbrt-v4's `PDF_Le`, a point or spot light's position density is 0 (it is a
@@ -95,7 +119,10 @@ impl Light {
                 };
                 (0.0, pdf)
             }
-            Light::Distant(dl) => (1.0 / (PI * dl.scene_radius * dl.scene_radius), 0.0),
+            Light::Distant(dl) if dl.scene_radius > 0.0 => {
+                (1.0 / (PI * dl.scene_radius * dl.scene_radius), 0.0)
+            }
+            Light::Distant(_) => (0.0, 0.0),
             Light::DiffuseArea(al) => {
                 let cos = n.dot(w);
                 let pdf_dir = if al.two_sided {
@@ -127,6 +154,7 @@ fn point_le(pl: &PointLight, u: Vec2, lambda: &SampledWavelengths, time: f32) ->
         pdf_pos: 1.0,
         pdf_dir: uniform_sphere_pdf(),
         n: Vec3::ZERO,
+        p: pl.p,
     }
 }
 
@@ -148,6 +176,7 @@ fn spot_le(
         pdf_pos: 1.0,
         pdf_dir: uniform_cone_pdf(sl.cos_falloff_end),
         n: Vec3::ZERO,
+        p: sl.p,
     })
 }
 
@@ -171,6 +200,7 @@ fn distant_le(
         pdf_pos: 1.0 / (PI * r * r),
         pdf_dir: 1.0,
         n: Vec3::ZERO,
+        p: o,
     })
 }
 
@@ -211,6 +241,7 @@ fn area_le(
         pdf_pos: ss.pdf,
         pdf_dir: pdf_scale * cosine_hemisphere_pdf(cos),
         n: ss.n,
+        p: ss.p,
     })
 }
 
@@ -242,11 +273,17 @@ mod tests {
                 sum2 += b * b;
                 got += 1;
                 // The densities it reports are the ones pdf_le gives for the ray.
+                // (pbrt-v4: a point or spot light's position density and a distant
+                // light's direction density are 0.)
                 let (pp, pd) = light.pdf_le(s.n, s.ray.d);
-                if pp > 0.0 {
+                if matches!(light, Light::Point(_) | Light::Spot(_)) {
+                    assert_eq!(pp, 0.0);
+                } else {
                     assert!((pp - s.pdf_pos).abs() <= 1e-5 * pp, "{pp} {}", s.pdf_pos);
                 }
-                if pd > 0.0 {
+                if matches!(light, Light::Distant(_)) {
+                    assert_eq!(pd, 0.0);
+                } else {
                     assert!((pd - s.pdf_dir).abs() <= 1e-4 * pd, "{pd} {}", s.pdf_dir);
                 }
                 assert!((s.ray.d.length() - 1.0).abs() < 1e-5);
@@ -293,6 +330,7 @@ mod tests {
                 .unwrap_or_else(|| panic!("nothing emitted at {u}"));
             assert!(s.ray.d.dot(axis) >= sl.cos_falloff_end - 1e-5);
         }
+        assert_eq!(l.pdf_le(Vec3::ZERO, -axis), (0.0, 0.0));
     }
 
     #[test]
@@ -311,6 +349,9 @@ mod tests {
         let Light::Distant(dl) = &l else {
             unreachable!()
         };
+        // The bounds' sphere: centre (1, 0.5, 3), radius sqrt(4 + 0.25 + 1).
+        assert!((dl.scene_center - Vec3::new(1.0, 0.5, 3.0)).length() < 1e-6);
+        assert!((dl.scene_radius - 5.25f32.sqrt()).abs() < 1e-6);
         let mut rng = Pcg32::new(5, 6);
         for _ in 0..1000 {
             let u = Vec2::new(rng.uniform(), rng.uniform());
@@ -371,8 +412,10 @@ mod tests {
             }
             if two_sided {
                 assert!((800..1200).contains(&back), "{back}");
+                assert!(l.pdf_le(n, -n).1 > 0.0);
             } else {
                 assert_eq!(back, 0);
+                assert_eq!(l.pdf_le(n, -n).1, 0.0);
             }
         }
     }

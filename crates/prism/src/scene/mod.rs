@@ -40,6 +40,9 @@ pub enum IntegratorKind {
     Path,
     /// Surfaces and participating media (`integrator::volpath`).
     VolPath,
+    /// Light tracing, paths from the lights splatted onto the film
+    /// (`integrator::lightpath`).
+    LightPath,
 }
 
 /// Output and sampling settings (pbrt's Film, Sampler and Integrator directives).

@@ -310,6 +310,7 @@ impl Builder {
             }
         };
         self.check_unused(&f_params, &format!("PixelFilter \"{f_name}\""))?;
+        camera.film_margin = (filter.radius() - 0.5).max(glam::Vec2::ZERO);
 
         // Integrator.
         let (i_name, i_params, i_loc) =
@@ -336,7 +337,18 @@ impl Builder {
                     self.warn(&i_loc, "Integrator \"volpath\" is rendered with prism's \"path\" integrator (the scene has no media)");
                 }
             }
-            "ambientocclusion" | "aov" | "bdpt" | "lightpath" | "mlt" | "randomwalk"
+            "lightpath" => {
+                if let Some((medium, at)) = &self.first_medium_use {
+                    return Err(SceneError::at(
+                        &i_loc,
+                        format!(
+                            "Integrator \"lightpath\" cannot render participating media (medium \"{medium}\" is used at {at}); use \"volpath\""
+                        ),
+                    ));
+                }
+                integrator = IntegratorKind::LightPath;
+            }
+            "ambientocclusion" | "aov" | "bdpt" | "mlt" | "randomwalk"
             | "simplepath" | "simplevolpath" | "sppm" => {
                 // Surveying, the scene is read on as if it asked for "path".
                 self.on_unsupported(self.unsupported(&i_loc, &format!("Integrator \"{i_name}\"")))?;
@@ -344,7 +356,7 @@ impl Builder {
             other => {
                 return Err(SceneError::at(
                     &i_loc,
-                    format!("unknown integrator \"{other}\" (prism has \"path\", \"volpath\")"),
+                    format!("unknown integrator \"{other}\" (prism has \"path\", \"volpath\", \"lightpath\")"),
                 ))
             }
         }
@@ -398,6 +410,28 @@ impl Builder {
             exposure: exposure_time * iso / 100.0,
             spectral,
         };
+        if integrator == IntegratorKind::LightPath {
+            // pbrt-v4's limits: camera importance exists for the perspective camera only;
+            // prism's own: RGB film, and lights that can start light paths.
+            let why = if !camera.has_importance() {
+                Some("a perspective camera with a pinhole or a circular lens".to_owned())
+            } else if spectral.is_some() {
+                Some("Film \"rgb\" (the spectral film is not supported)".to_owned())
+            } else {
+                self.lights.iter().find(|l| !l.can_sample_le()).map(|l| {
+                    format!(
+                        "point, spot, distant and area lights only (the scene has {})",
+                        l.kind_name()
+                    )
+                })
+            };
+            if let Some(why) = why {
+                return Err(SceneError::at(
+                    &i_loc,
+                    format!("Integrator \"lightpath\" needs {why}"),
+                ));
+            }
+        }
         let mut scene = Scene::new(
             self.shapes,
             self.mesh_info,
