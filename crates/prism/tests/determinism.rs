@@ -255,3 +255,31 @@ fn volpath_gives_bit_identical_films_on_one_and_three_threads() {
     assert_eq!(s1.non_finite, 0);
     assert!(bits(&f1) == bits(&f3), "1 and 3 threads differ");
 }
+
+#[test]
+fn lightpath_gives_bit_identical_films_on_one_and_three_threads() {
+    // Light tracing splats anywhere on the film; its bands of pixel samples are added in
+    // a fixed order, so the image does not depend on the thread count either. (The glass
+    // sphere gives the light paths a caustic to carry.)
+    let src = cornell("Sampler \"independent\" \"integer pixelsamples\" 8")
+        .replace("Integrator \"path\"", "Integrator \"lightpath\"");
+    let scene = load_str(
+        &src,
+        "lightpath.pbrt",
+        Path::new("."),
+        LoadOptions::default(),
+    )
+    .unwrap_or_else(|e| panic!("{e}"))
+    .scene;
+    assert_eq!(
+        scene.settings.integrator,
+        prism::scene::IntegratorKind::LightPath
+    );
+    let (f1, s1) = render_on(&scene, 1);
+    let (f3, s3) = render_on(&scene, 3);
+    assert_lit(&f1, "lightpath");
+    assert_eq!(s1.samples, 32 * 32 * 8, "one light path per pixel sample");
+    assert_eq!(s1.rays, s3.rays, "the same rays are traced");
+    assert_eq!(s1.non_finite, 0);
+    assert!(bits(&f1) == bits(&f3), "1 and 3 threads differ");
+}
