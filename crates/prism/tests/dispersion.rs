@@ -3,10 +3,12 @@
 //!
 //! A pinhole camera at the origin looks along +z through the prism, which bends light
 //! towards +x by about 38.6 degrees; a thin vertical emissive slit stands 50 units beyond
-//! it across the bent beam. prism has no spectral film, so each wavelength is measured
-//! in a render of its own whose slit emits only a narrow band (445-455 nm, resp.
-//! 645-655 nm): the slit's image is a vertical line, and its luminance-weighted centroid
-//! column gives the camera angle theta at which that wavelength is seen. The expected
+//! it across the bent beam. Two forms of the check: a white slit rendered once into the
+//! spectral film, each 10 nm bucket's image measured on its own; and, independently of
+//! the spectral film, one render per wavelength whose slit emits only a narrow band
+//! (445-455 nm, resp. 645-655 nm) into the RGB film. Either way a wavelength's image of
+//! the slit is a vertical line, and its brightness-weighted centroid column gives the
+//! camera angle theta at which that wavelength is seen. The expected
 //! angle comes from tracing the ray of angle theta analytically (in the plane y = 0)
 //! through both faces with Snell's law and solving for the ray that meets the slit's
 //! centre. The film's columns are 0.0094 degrees apart and the slit is 0.05 degrees
@@ -140,7 +142,8 @@ fn xyz(p: V2, y: f64) -> String {
     format!("{} {} {}", p[0], y, p[1])
 }
 
-fn scene_text(s: &Setup, band: f64) -> String {
+/// The prism scene; the slit emits a 10 nm band around `band` nm, or white light.
+fn scene_text(s: &Setup, band: Option<f64>) -> String {
     let [b0, b1, apex] = s.tri;
     // Each triangle wound so cross(p0 - p2, p1 - p2) points out of the prism.
     let centre = [
@@ -198,17 +201,17 @@ Material \"dielectric\" \"spectrum eta\" \"glass-BK7\"
 Shape \"trianglemesh\" \"point3 P\" [ {} ] \"integer indices\" [ {} ]
 AttributeEnd
 AttributeBegin
-AreaLightSource \"diffuse\" \"bool twosided\" true \"spectrum L\" [ {} 0 {} 1 {} 1 {} 0 ]
+AreaLightSource \"diffuse\" \"bool twosided\" true \"spectrum L\" [ {} ]
 Material \"diffuse\" \"rgb reflectance\" [ 0 0 0 ]
 Shape \"trianglemesh\" \"point3 P\" [ {} {} {} {} ] \"integer indices\" [ 0 1 2  0 2 3 ]
 AttributeEnd
 ",
         p.join("  "),
         idx.join(" "),
-        band - 5.0,
-        band - 1.0,
-        band + 1.0,
-        band + 5.0,
+        match band {
+            Some(b) => format!("{} 0 {} 1 {} 1 {} 0", b - 5.0, b - 1.0, b + 1.0, b + 5.0),
+            None => "360 1 830 1".to_owned(),
+        },
         corner(-h, -20.0),
         corner(h, -20.0),
         corner(h, 20.0),
@@ -218,7 +221,7 @@ AttributeEnd
 
 /// The measured camera angle (radians) of the slit's image for emission around `band` nm.
 fn measured_theta(s: &Setup, band: f64) -> f64 {
-    let src = scene_text(s, band);
+    let src = scene_text(s, Some(band));
     let scene = load_str(&src, "prism.pbrt", Path::new("."), LoadOptions::default())
         .unwrap_or_else(|e| panic!("scene should load: {e}\n{src}"))
         .scene;
@@ -237,10 +240,19 @@ fn measured_theta(s: &Setup, band: f64) -> f64 {
                 .sum()
         })
         .collect();
+    assert!(
+        col.iter().any(|&c| c > 0.0),
+        "the slit is seen at {band} nm"
+    );
+    centroid_theta(&col)
+}
+
+/// The camera angle (radians) of the centroid of a slit's image, from its column sums:
+/// the brightness-weighted mean column within 15 of the brightest.
+fn centroid_theta(col: &[f64]) -> f64 {
     let peak = (0..col.len())
         .max_by(|&a, &b| col[a].total_cmp(&col[b]))
         .unwrap();
-    assert!(col[peak] > 0.0, "the slit is seen at {band} nm");
     // The line is ~5 columns wide; 15 either side holds it and nothing else.
     let (lo, hi) = (peak.saturating_sub(15), (peak + 16).min(col.len()));
     let (mut sum, mut wsum) = (0.0, 0.0);
@@ -278,6 +290,76 @@ fn bk7_prism_separates_450_and_650_nm_by_snells_law() {
         red.0 - blue.0,
         red.1 - blue.1
     );
+}
+
+/// The issue's form of the check: one render of a *white* slit, with the spectral film
+/// (10 nm buckets over 445-655 nm, centred on 450, 460, ... 650 nm). The slit's image spreads into a spectrum (each
+/// bucket's image lies at its own angle, in order, red deviated least), and the buckets
+/// around 450 and 650 nm sit where Snell's law with BK7's Sellmeier index puts them,
+/// within 0.2 degrees. (A bucket's image is the slit seen over 10 nm of wavelengths, as
+/// in the narrow-band renders above; 512 spp give each bucket about 24 samples a pixel.)
+#[test]
+fn white_slit_spreads_into_a_spectrum_in_the_spectral_film() {
+    let s = setup();
+    let bk7 = glass("glass-BK7").unwrap().model();
+    let src = scene_text(&s, None).replace(
+        "Film \"rgb\"",
+        "Film \"spectral\" \"integer nbuckets\" 21 \"float lambdamin\" 445 \"float lambdamax\" 655",
+    );
+    let src = src.replace(
+        "\"integer pixelsamples\" 64",
+        "\"integer pixelsamples\" 512",
+    );
+    let scene = load_str(&src, "prism.pbrt", Path::new("."), LoadOptions::default())
+        .unwrap_or_else(|e| panic!("scene should load: {e}\n{src}"))
+        .scene;
+    let opts = RenderOptions {
+        spp: scene.settings.spp,
+        seed: 7,
+        time_limit: None,
+    };
+    let (film, stats) = render(&scene, &opts, &|_, _| {}, &AtomicBool::new(false));
+    assert_eq!(stats.non_finite, 0);
+    let b = film.spectral.as_ref().expect("a spectral film");
+    let nb = b.settings.buckets as usize;
+    assert_eq!(nb, 21);
+    // Each bucket's column sums (every pixel took the same samples, so the sums weigh
+    // the columns as the radiance does).
+    let theta = |bucket: usize| {
+        let col: Vec<f64> = (0..W as usize)
+            .map(|x| {
+                (0..H as usize)
+                    .map(|y| b.sums[(y * W as usize + x) * nb + bucket])
+                    .sum()
+            })
+            .collect();
+        centroid_theta(&col)
+    };
+    let angles: Vec<f64> = (0..nb).map(|k| theta(k).to_degrees()).collect();
+    // A spectrum: every bucket's image lies beyond the bluer one's (less deviated).
+    for k in 1..nb {
+        assert!(
+            angles[k] > angles[k - 1],
+            "bucket {k} ({} nm) at {:.3} deg, not beyond {:.3}",
+            b.settings.centre(k),
+            angles[k],
+            angles[k - 1]
+        );
+    }
+    for lambda in [450.0f32, 650.0] {
+        let k = b.settings.bucket(lambda);
+        assert!((b.settings.centre(k) - lambda).abs() < 1e-3);
+        let want = expected_theta(&s, bk7.eval(lambda) as f64).to_degrees();
+        eprintln!(
+            "white slit, {lambda} nm bucket: seen at {:.4} deg, expected {want:.4} deg",
+            angles[k]
+        );
+        assert!(
+            (angles[k] - want).abs() < 0.2,
+            "{lambda} nm: seen at {:.3} deg, Snell's law says {want:.3} deg",
+            angles[k]
+        );
+    }
 }
 
 /// The material of the scene's first mesh, `body` given after WorldBegin.

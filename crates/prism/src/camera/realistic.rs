@@ -650,6 +650,19 @@ mod tests {
         assert!(e[1].is_stop() && e[1].eta.at(500.0) == 1.0);
         let bad = parse_lens_file("50 5 1.5 20\n-50 45\n").unwrap_err();
         assert_eq!((bad.line, bad.col), (2, 5));
+        // A named glass (prism extension): the glass's own index at every wavelength.
+        let e = parse_lens_file("50 5 glass-BK7 20\n-50 45 glass-SF5 20").unwrap();
+        let bk7 = crate::spectrum::dispersion::glass("glass-BK7")
+            .unwrap()
+            .model();
+        let sf5 = crate::spectrum::dispersion::glass("glass-SF5")
+            .unwrap()
+            .model();
+        for l in [420.0, 550.0, 680.0] {
+            assert!((e[0].eta.at(l) - bk7.eval(l)).abs() < 1e-6, "{l}");
+            assert!((e[1].eta.at(l) - sf5.eval(l)).abs() < 1e-6, "{l}");
+        }
+        assert!(e[0].eta.at(450.0) > e[0].eta.at(650.0) + 0.005);
         let bad = parse_lens_file("50 5 glass-nonesuch 20").unwrap_err();
         assert_eq!((bad.line, bad.col), (1, 6));
         assert!(bad.message.contains("glass-nonesuch"));
