@@ -580,3 +580,47 @@ fn info_describes_the_scene_and_lists_what_prism_lacks() {
     );
     assert_exit(&prism(&dir, &["info", "bad.pbrt"]), 2);
 }
+
+/// `Film "spectral"` end to end: the written EXR holds RGB and pbrt-v4's bucket layers,
+/// and a flat emitter reads 1 in every bucket (its photometric normalisation divided by
+/// the film's, as in the library's spectral-film tests).
+#[test]
+fn spectral_film_writes_its_buckets_as_exr_layers() {
+    let dir = TempDir::new("spectral");
+    dir.write(
+        "s.pbrt",
+        r#"LookAt 0 0 -5  0 0 0  0 1 0
+Camera "orthographic" "float screenwindow" [ -0.5 0.5 -0.5 0.5 ]
+Film "spectral" "integer xresolution" 4 "integer yresolution" 4 "integer nbuckets" 8
+Sampler "zsobol" "integer pixelsamples" 64
+Integrator "path" "integer maxdepth" 0
+WorldBegin
+AreaLightSource "diffuse" "spectrum L" [ 360 1  830 1 ] "bool twosided" true
+Shape "trianglemesh" "integer indices" [ 0 1 2 0 2 3 ] "point3 P" [ -2 -2 0  2 -2 0  2 2 0  -2 2 0 ]
+"#,
+    );
+    let o = prism(&dir, &["render", "s.pbrt", "-o", "s.exr", "-q"]);
+    assert_exit(&o, 0);
+    let read = exr::prelude::read_all_flat_layers_from_file(dir.path("s.exr")).unwrap();
+    let layer = &read.layer_data[0];
+    let names: Vec<String> = layer
+        .channel_data
+        .list
+        .iter()
+        .map(|c| c.name.to_string())
+        .collect();
+    let buckets: Vec<&String> = names.iter().filter(|n| n.starts_with("S0.")).collect();
+    assert_eq!(buckets.len(), 8, "channels {names:?}");
+    for c in ["R", "G", "B"] {
+        assert!(names.iter().any(|n| n == c), "channels {names:?}");
+    }
+    for c in &layer.channel_data.list {
+        if c.name.to_string().starts_with("S0.") {
+            for i in 0..16 {
+                let v = c.sample_data.value_by_flat_index(i).to_f32();
+                assert!((v - 1.0).abs() < 1e-3, "{}: {v}", c.name);
+            }
+        }
+    }
+    no_temp_files(&dir);
+}
