@@ -88,12 +88,7 @@ pub fn render(
     let non_finite = AtomicU64::new(0);
     let mut stats = RenderStats::default();
 
-    // Passes of growing size: early passes give a quick full image for --time and Ctrl-C,
-    // later ones keep the per-pass overhead small.
-    let mut first = 0u32;
-    let mut pass = 1u32;
-    while first < spp {
-        let count = pass.min(spp - first);
+    for (first, count) in Passes::new(spp) {
         let interrupted = AtomicBool::new(false);
         if let Some(sp) = &splat {
             let results: Vec<SplatTile> = tiles
@@ -238,13 +233,12 @@ pub fn render(
             stats.interrupted = true;
             break;
         }
-        first += count;
-        stats.spp_done = first;
-        pass = (pass * 2).min(16);
-        if let Some(limit) = opts.time_limit {
-            if start.elapsed() >= limit {
-                break;
-            }
+        stats.spp_done = first + count;
+        if opts
+            .time_limit
+            .is_some_and(|limit| start.elapsed() >= limit)
+        {
+            break;
         }
     }
     stats.samples = film.samples_taken();
@@ -252,6 +246,40 @@ pub fn render(
     stats.non_finite = non_finite.into_inner();
     stats.seconds = start.elapsed().as_secs_f64();
     (film, stats)
+}
+
+/// Passes of growing size over the sample indices 0..spp (1, 2, 4, 8, 16, then 16 at a
+/// time): early passes give a quick full image for --time and Ctrl-C, later ones keep the
+/// per-pass overhead small.
+struct Passes {
+    first: u32,
+    size: u32,
+    spp: u32,
+}
+
+impl Passes {
+    fn new(spp: u32) -> Self {
+        Self {
+            first: 0,
+            size: 1,
+            spp,
+        }
+    }
+}
+
+impl Iterator for Passes {
+    /// A pass's first sample index and sample count.
+    type Item = (u32, u32);
+
+    fn next(&mut self) -> Option<(u32, u32)> {
+        if self.first >= self.spp {
+            return None;
+        }
+        let pass = (self.first, self.size.min(self.spp - self.first));
+        self.first += pass.1;
+        self.size = (self.size * 2).min(16);
+        Some(pass)
+    }
 }
 
 /// One camera sample of pixel `(x, y)` (full-image coordinates), its film position
@@ -338,9 +366,7 @@ fn render_light_paths(
     let done = AtomicU64::new(0);
     let mut stats = RenderStats::default();
     let mut rays = RayCounter::default();
-    let (mut first, mut pass) = (0u32, 1u32);
-    while first < spp {
-        let count = pass.min(spp - first);
+    for (first, count) in Passes::new(spp) {
         let interrupted = AtomicBool::new(false);
         let results: Vec<(Vec<[f32; 3]>, u64, RayCounter)> = (0..bands)
             .into_par_iter()
@@ -421,13 +447,12 @@ fn render_light_paths(
             f.weight_sum += count as f64 * integral;
             f.samples += count;
         }
-        first += count;
-        stats.spp_done = first;
-        pass = (pass * 2).min(16);
-        if let Some(limit) = opts.time_limit {
-            if start.elapsed() >= limit {
-                break;
-            }
+        stats.spp_done = first + count;
+        if opts
+            .time_limit
+            .is_some_and(|limit| start.elapsed() >= limit)
+        {
+            break;
         }
     }
     stats.samples = film.samples_taken();
