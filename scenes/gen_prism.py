@@ -92,8 +92,6 @@ w('  Material "diffuse" "texture reflectance" "checks"')
 w('  Shape "trianglemesh" "integer indices" [ 0 1 2 0 2 3 ]')
 w('    "point3 P" [ -3 0 -1  3 0 -1  3 0 5  -3 0 5 ] "point2 uv" [ 0 0  1 0  1 1  0 1 ]')
 w("AttributeEnd")
-w("AttributeBegin  # the prism")
-w('  Material "dielectric" "spectrum eta" "glass-F11"')
 P = []
 for (x, z) in verts2:
     P.append((x, BASE, z))
@@ -101,17 +99,26 @@ for (x, z) in verts2:
     P.append((x, BASE + HGT, z))
 # Two caps and three sides (outward winding does not matter for a dielectric).
 idx = [0, 2, 1, 3, 4, 5, 0, 1, 4, 0, 4, 3, 1, 2, 5, 1, 5, 4, 2, 0, 3, 2, 3, 5]
-w('  Shape "trianglemesh" "integer indices" [ %s ]' % " ".join(map(str, idx)))
-w('    "point3 P" [ %s ]' % "  ".join("%.5f %.5f %.5f" % p for p in P))
-w("AttributeEnd")
-w("AttributeBegin  # the pedestal")
-w('  Material "diffuse" "rgb reflectance" [ 0.03 0.03 0.03 ]')
-w('  Translate %.4f %.4f %.4f' % (cen[0], BASE / 2, cen[1]))
-w('  Shape "trianglemesh" "integer indices" [ 0 1 2 0 2 3  4 5 6 4 6 7  0 1 5 0 5 4  1 2 6 1 6 5  2 3 7 2 7 6  3 0 4 3 4 7 ]')
 r, hb = 0.12, BASE / 2
 box = [(-r, -hb, -r), (r, -hb, -r), (r, -hb, r), (-r, -hb, r), (-r, hb, -r), (r, hb, -r), (r, hb, r), (-r, hb, r)]
-w('    "point3 P" [ %s ]' % "  ".join("%g %g %g" % p for p in box))
-w("AttributeEnd")
+
+
+def prism_and_pedestal(w, pedestal_reflectance):
+    """The F11 prism and the box it stands on."""
+    w("AttributeBegin  # the prism")
+    w('  Material "dielectric" "spectrum eta" "glass-F11"')
+    w('  Shape "trianglemesh" "integer indices" [ %s ]' % " ".join(map(str, idx)))
+    w('    "point3 P" [ %s ]' % "  ".join("%.5f %.5f %.5f" % p for p in P))
+    w("AttributeEnd")
+    w("AttributeBegin  # the pedestal")
+    w('  Material "diffuse" "rgb reflectance" [ %g %g %g ]' % ((pedestal_reflectance,) * 3))
+    w('  Translate %.4f %.4f %.4f' % (cen[0], BASE / 2, cen[1]))
+    w('  Shape "trianglemesh" "integer indices" [ 0 1 2 0 2 3  4 5 6 4 6 7  0 1 5 0 5 4  1 2 6 1 6 5  2 3 7 2 7 6  3 0 4 3 4 7 ]')
+    w('    "point3 P" [ %s ]' % "  ".join("%g %g %g" % p for p in box))
+    w("AttributeEnd")
+
+
+prism_and_pedestal(w, 0.03)
 w("AttributeBegin  # the slit, facing the prism")
 w('  AreaLightSource "diffuse" "spectrum L" "stdillum-D65" "float scale" 40 "bool twosided" true')
 c0 = (slit[0] - lat[0] * SLIT_W / 2, slit[1] - lat[1] * SLIT_W / 2)
@@ -168,17 +175,7 @@ w('  Material "diffuse" "rgb reflectance" [ 0.3 0.3 0.3 ]')
 w('  Shape "trianglemesh" "integer indices" [ 0 1 2 0 2 3 ]')
 w('    "point3 P" [ -4 0 -2  4 0 -2  4 0 5  -4 0 5 ]')
 w("AttributeEnd")
-w("AttributeBegin  # the prism")
-w('  Material "dielectric" "spectrum eta" "glass-F11"')
-w('  Shape "trianglemesh" "integer indices" [ %s ]' % " ".join(map(str, idx)))
-w('    "point3 P" [ %s ]' % "  ".join("%.5f %.5f %.5f" % p for p in P))
-w("AttributeEnd")
-w("AttributeBegin  # the pedestal")
-w('  Material "diffuse" "rgb reflectance" [ 0.5 0.5 0.5 ]')
-w('  Translate %.4f %.4f %.4f' % (cen[0], BASE / 2, cen[1]))
-w('  Shape "trianglemesh" "integer indices" [ 0 1 2 0 2 3  4 5 6 4 6 7  0 1 5 0 5 4  1 2 6 1 6 5  2 3 7 2 7 6  3 0 4 3 4 7 ]')
-w('    "point3 P" [ %s ]' % "  ".join("%g %g %g" % p for p in box))
-w("AttributeEnd")
+prism_and_pedestal(w, 0.5)
 w("AttributeBegin  # the screen, square to the deviated ray")
 w('  Material "diffuse" "rgb reflectance" [ 0.8 0.8 0.8 ]')
 s0 = (sc[0] - slat[0] * SW / 2, sc[1] - slat[1] * SW / 2)
