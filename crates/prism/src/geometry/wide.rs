@@ -84,8 +84,14 @@ mod imp {
     }
 }
 
+// The portable representation: the implementation without AVX, and built in tests
+// everywhere so that an AVX build checks it against the AVX one.
 #[cfg(not(all(target_arch = "x86_64", target_feature = "avx")))]
-mod imp {
+use portable as imp;
+
+#[cfg(any(test, not(all(target_arch = "x86_64", target_feature = "avx"))))]
+#[allow(dead_code)]
+mod portable {
     use glam::{BVec4A, Vec4};
 
     #[derive(Clone, Copy, Debug)]
@@ -308,5 +314,42 @@ mod tests {
             assert_eq!((!p).bitmask(), !mp & 0xff);
         }
         assert_eq!(F32x8::splat(2.0).to_array(), [2.0; 8]);
+    }
+
+    /// The portable halves give the same bits as the representation in use (the AVX
+    /// one on an AVX build, where the portable code is otherwise never run).
+    #[test]
+    fn portable_lanes_match_the_representation_in_use() {
+        use super::portable as p;
+        let mut rng = crate::sampling::Pcg32::new(4, 2);
+        let mut v = || {
+            let x = rng.uniform();
+            match (x * 16.0) as u32 {
+                0 => f32::NAN,
+                1 => 0.0,
+                2 => -0.0,
+                3 => f32::INFINITY,
+                _ => (x - 0.5) * 1e3,
+            }
+        };
+        for _ in 0..2000 {
+            let a: [f32; 8] = std::array::from_fn(|_| v());
+            let b: [f32; 8] = std::array::from_fn(|_| v());
+            let (x, y) = (F32x8::from_array(&a), F32x8::from_array(&b));
+            let (px, py) = (p::load(&a), p::load(&b));
+            let bits = |v: [f32; 8]| v.map(|f| if f.is_nan() { u32::MAX } else { f.to_bits() });
+            assert_eq!(bits((x + y).to_array()), bits(p::store(p::add(px, py))));
+            assert_eq!(bits((x - y).to_array()), bits(p::store(p::sub(px, py))));
+            assert_eq!(bits((x * y).to_array()), bits(p::store(p::mul(px, py))));
+            assert_eq!(bits((x / y).to_array()), bits(p::store(p::div(px, py))));
+            let (lt, le, eq) = (p::lt(px, py), p::le(px, py), p::eq(px, py));
+            assert_eq!(x.cmplt(y).bitmask(), p::bitmask(lt));
+            assert_eq!(x.cmple(y).bitmask(), p::bitmask(le));
+            assert_eq!(x.cmpeq(y).bitmask(), p::bitmask(eq));
+            assert_eq!(
+                (!(x.cmplt(y) | x.cmpeq(y)) & x.cmple(y)).bitmask(),
+                p::bitmask(p::and(p::not(p::or(lt, eq)), le))
+            );
+        }
     }
 }
