@@ -16,13 +16,12 @@
 //! the centroid's noise (a few hundredths of a column at 64 spp).
 
 use prism::material::Material;
-use prism::render::{render, RenderOptions};
 use prism::scene::builder::{load_str, LoadOptions};
+use prism::scene::Scene;
 use prism::spectrum::color::luminance;
 use prism::spectrum::dispersion::{glass, LAMBDA_D};
 use prism::spectrum::Spectrum;
 use std::path::Path;
-use std::sync::atomic::AtomicBool;
 
 mod common;
 use common::*;
@@ -219,19 +218,17 @@ AttributeEnd
     )
 }
 
+/// The prism scene `src` (from `scene_text`), loaded.
+fn prism_scene(src: &str) -> Scene {
+    load_str(src, "prism.pbrt", Path::new("."), LoadOptions::default())
+        .unwrap_or_else(|e| panic!("scene should load: {e}\n{src}"))
+        .scene
+}
+
 /// The measured camera angle (radians) of the slit's image for emission around `band` nm.
 fn measured_theta(s: &Setup, band: f64) -> f64 {
     let src = scene_text(s, Some(band));
-    let scene = load_str(&src, "prism.pbrt", Path::new("."), LoadOptions::default())
-        .unwrap_or_else(|e| panic!("scene should load: {e}\n{src}"))
-        .scene;
-    let opts = RenderOptions {
-        spp: scene.settings.spp,
-        seed: 5,
-        time_limit: None,
-    };
-    let (film, stats) = render(&scene, &opts, &|_, _| {}, &AtomicBool::new(false));
-    assert_eq!(stats.non_finite, 0);
+    let film = render_seeded(&prism_scene(&src), 5);
     let rgb = film.to_rgb(1.0);
     let col: Vec<f64> = (0..W as usize)
         .map(|x| {
@@ -310,16 +307,7 @@ fn white_slit_spreads_into_a_spectrum_in_the_spectral_film() {
         "\"integer pixelsamples\" 64",
         "\"integer pixelsamples\" 512",
     );
-    let scene = load_str(&src, "prism.pbrt", Path::new("."), LoadOptions::default())
-        .unwrap_or_else(|e| panic!("scene should load: {e}\n{src}"))
-        .scene;
-    let opts = RenderOptions {
-        spp: scene.settings.spp,
-        seed: 7,
-        time_limit: None,
-    };
-    let (film, stats) = render(&scene, &opts, &|_, _| {}, &AtomicBool::new(false));
-    assert_eq!(stats.non_finite, 0);
+    let film = render_seeded(&prism_scene(&src), 7);
     let b = film.spectral.as_ref().expect("a spectral film");
     let nb = b.settings.buckets as usize;
     assert_eq!(nb, 21);

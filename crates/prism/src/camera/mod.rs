@@ -283,8 +283,13 @@ impl Camera {
     /// weighted by cos(theta), is 1, with the raster position the ray images to; `None`
     /// off the film (beyond `film_margin`) or behind the camera. Only for cameras with [`Camera::has_importance`].
     pub fn we(&self, ray: &Ray) -> Option<(f32, Vec2)> {
+        self.with_world_from_camera(ray.time, |t| self.we_from(t, ray))
+    }
+
+    /// `we` with the world-from-camera transform at the ray's time given.
+    fn we_from(&self, world_from_camera: &Transform, ray: &Ray) -> Option<(f32, Vec2)> {
         debug_assert!(self.has_importance());
-        let camera_from_world = self.world_from_camera_at(ray.time).inverse();
+        let camera_from_world = world_from_camera.inverse();
         let o = camera_from_world.point(ray.o);
         let d = camera_from_world.vector(ray.d).normalize_or_zero();
         let cos = d.z;
@@ -320,7 +325,17 @@ impl Camera {
     /// it and its solid-angle density at `p_ref`. Only for cameras with
     /// [`Camera::has_importance`].
     pub fn sample_wi(&self, p_ref: Vec3, u: Vec2, time: f32) -> Option<CameraWiSample> {
-        let world_from_camera = self.world_from_camera_at(time);
+        self.with_world_from_camera(time, |t| self.sample_wi_from(t, p_ref, u, time))
+    }
+
+    /// `sample_wi` with the world-from-camera transform at `time` given.
+    fn sample_wi_from(
+        &self,
+        world_from_camera: &Transform,
+        p_ref: Vec3,
+        u: Vec2,
+        time: f32,
+    ) -> Option<CameraWiSample> {
         let lens = self.lens_radius * self.aperture.sample(u);
         let p_lens = world_from_camera.point(Vec3::new(lens.x, lens.y, 0.0));
         let n_lens = world_from_camera.vector(Vec3::Z).normalize_or_zero();
@@ -334,11 +349,14 @@ impl Camera {
         if cos == 0.0 {
             return None;
         }
-        let (we, p_raster) = self.we(&Ray {
-            o: p_lens,
-            d: -wi,
-            time,
-        })?;
+        let (we, p_raster) = self.we_from(
+            world_from_camera,
+            &Ray {
+                o: p_lens,
+                d: -wi,
+                time,
+            },
+        )?;
         Some(CameraWiSample {
             wi,
             we,
@@ -358,29 +376,24 @@ impl Camera {
     }
 
     /// The world-from-camera transform at `time`.
-    fn world_from_camera_at(&self, time: f32) -> Transform {
+    /// Calls `f` with the world-from-camera transform at `time` (interpolated once for
+    /// a moving camera, borrowed otherwise).
+    #[inline]
+    fn with_world_from_camera<R>(&self, time: f32, f: impl FnOnce(&Transform) -> R) -> R {
         match &self.motion {
-            Some(m) => m.at(time),
-            None => self.world_from_camera,
+            Some(m) => f(&m.at(time)),
+            None => f(&self.world_from_camera),
         }
     }
 
     /// A camera-space ray at `time` in world space.
     #[inline]
     fn to_world(&self, o: Vec3, d: Vec3, time: f32) -> Ray {
-        let moved;
-        let world_from_camera = match &self.motion {
-            Some(m) => {
-                moved = m.at(time);
-                &moved
-            }
-            None => &self.world_from_camera,
-        };
-        Ray {
-            o: world_from_camera.point(o),
-            d: world_from_camera.vector(d).normalize(),
+        self.with_world_from_camera(time, |t| Ray {
+            o: t.point(o),
+            d: t.vector(d).normalize(),
             time,
-        }
+        })
     }
 }
 

@@ -2,9 +2,12 @@
 //! one fails with an error located at the offending token.
 #![allow(dead_code)]
 
+use prism::film::Film;
+use prism::render::{render, RenderOptions};
 use prism::scene::builder::{load_str, LoadOptions, Loaded};
 use prism::scene::Scene;
 use std::path::Path;
+use std::sync::atomic::AtomicBool;
 
 /// The file name scenes given as text are reported under.
 pub const FILE: &str = "t.pbrt";
@@ -102,4 +105,17 @@ impl Drop for TempDir {
     fn drop(&mut self) {
         let _ = std::fs::remove_dir_all(&self.0);
     }
+}
+
+/// Renders `scene` at its own samples per pixel with `seed`, checking that no sample
+/// was dropped as non-finite.
+pub fn render_seeded(scene: &Scene, seed: u64) -> Film {
+    let opts = RenderOptions {
+        spp: scene.settings.spp,
+        seed,
+        time_limit: None,
+    };
+    let (film, stats) = render(scene, &opts, &|_, _| {}, &AtomicBool::new(false));
+    assert_eq!(stats.non_finite, 0, "non-finite samples");
+    film
 }
