@@ -126,12 +126,22 @@ fn windowed_sinc(x: f32, radius: f32, tau: f32) -> f32 {
     }
 }
 
+/// Equal-probability segments of each axis's table: fine enough that even the tails,
+/// where the density falls to zero within one segment, follow |f| closely (1024 are not:
+/// `sampled_offsets_follow_the_filter_shape` fails). A positive filter's sampling reads
+/// only the 32 KiB of quantiles, and both axes share them where they can: the two tables
+/// of quantiles and densities (128 KiB) missed the L1 cache often enough to cost 3-4 % of
+/// a cornell render (`perf annotate` of the pixel loop).
+const FILTER_TABLE_SEGMENTS: usize = 8192;
+
 /// Draws filter offsets by importance. Every pbrt-v4 filter is a product f(x) g(y), so
 /// each axis is sampled from its own |factor| through an O(1) inverse-CDF table.
 #[derive(Clone, Debug)]
 pub struct FilterSampler {
     filter: Filter,
-    tables: Option<[InverseCdfTable; 2]>,
+    /// The x axis's table and the y axis's, `None` where it would be the same (equal
+    /// radii): one table stays in the L1 cache next to the path's data.
+    tables: Option<(InverseCdfTable, Option<InverseCdfTable>)>,
     /// Integral of |f| over the filter's support.
     integral: f32,
     /// The filter has no negative lobes, so every sample's weight is `integral`.
@@ -164,18 +174,18 @@ impl FilterSampler {
         }
         let positive = matches!(filter, Filter::Gaussian { .. } | Filter::Triangle { .. });
         let table = |axis: usize, radius: f32| {
-            // Equal-probability segments: fine enough that even the tails, where the density
-            // falls to zero within one segment, follow |f| closely.
             InverseCdfTable::from_density(
                 |x| filter.eval_axis(axis, x as f32) as f64,
                 -radius as f64,
                 radius as f64,
-                8192,
+                FILTER_TABLE_SEGMENTS,
             )
         };
+        // A filter's factors differ between the axes only by their radius.
+        let y = (r.y != r.x).then(|| table(1, r.y));
         Self {
             filter,
-            tables: Some([table(0, r.x), table(1, r.y)]),
+            tables: Some((table(0, r.x), y)),
             integral,
             positive,
         }
@@ -192,15 +202,20 @@ impl FilterSampler {
                     self.integral,
                 )
             }
-            Some([tx, ty]) => {
+            Some((tx, ty)) => {
+                let ty = ty.as_ref().unwrap_or(tx);
+                // The density follows |f| (to the table's resolution), so f / pdf is the
+                // integral of |f| times f's sign: no exp() per sample for positive filters,
+                // and no density to look up.
+                if self.positive {
+                    return (
+                        Vec2::new(tx.sample_point(u.x), ty.sample_point(u.y)),
+                        self.integral,
+                    );
+                }
                 let (x, px) = tx.sample(u.x);
                 let (y, py) = ty.sample(u.y);
                 let p = Vec2::new(x, y);
-                // The density follows |f| (to the table's resolution), so f / pdf is the
-                // integral of |f| times f's sign: no exp() per sample for positive filters.
-                if self.positive {
-                    return (p, self.integral);
-                }
                 let pdf = px * py;
                 (
                     p,
@@ -275,6 +290,33 @@ mod tests {
             let se = (p * (1.0 - p) / n as f64).sqrt();
             assert!((got - p).abs() < 4.0 * se + 1e-6, "bin {k}: {got} vs {p}");
         }
+    }
+
+    /// Equal radii share one table, which must be the y axis's as much as the x axis's;
+    /// unequal radii keep a table each.
+    #[test]
+    fn axes_share_a_table_only_when_they_are_alike() {
+        let alike = FilterSampler::new(Filter::Gaussian {
+            radius: Vec2::splat(1.5),
+            sigma: 0.5,
+        });
+        assert!(matches!(alike.tables, Some((_, None))));
+        let wide_y = FilterSampler::new(Filter::Gaussian {
+            radius: Vec2::new(1.5, 2.5),
+            sigma: 0.5,
+        });
+        let mut rng = crate::sampling::rng::SplitMix64::new(5);
+        let mut max_y = 0.0f32;
+        for _ in 0..10_000 {
+            let (a, b) = rng.uniform2();
+            let (p, _) = alike.sample(Vec2::new(a, b));
+            let (q, _) = alike.sample(Vec2::new(b, a));
+            assert_eq!(p.y, q.x);
+            let (w, _) = wide_y.sample(Vec2::new(a, b));
+            assert!(w.x.abs() <= 1.5 && w.y.abs() <= 2.5);
+            max_y = max_y.max(w.y.abs());
+        }
+        assert!(max_y > 1.6, "{max_y}");
     }
 
     /// Mitchell's negative lobes: E[f / pdf] is still the signed integral.

@@ -199,11 +199,23 @@ impl InverseCdfTable {
     /// A sample and its density.
     #[inline]
     pub fn sample(&self, u: f32) -> (f32, f32) {
+        let (x, k) = self.sample_segment(u);
+        (x, self.pdf[k])
+    }
+
+    /// The sample of `sample` without its density.
+    #[inline]
+    pub fn sample_point(&self, u: f32) -> f32 {
+        self.sample_segment(u).0
+    }
+
+    #[inline(always)]
+    fn sample_segment(&self, u: f32) -> (f32, usize) {
         let n = self.x.len() - 1;
         let t = u * n as f32;
         let k = (t as u32 as usize).min(n - 1);
         let (x0, x1) = (self.x[k], self.x[k + 1]);
-        (x0 + (t - k as f32) * (x1 - x0), self.pdf[k])
+        (x0 + (t - k as f32) * (x1 - x0), k)
     }
 }
 
