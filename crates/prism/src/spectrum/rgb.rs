@@ -59,7 +59,9 @@ fn sigmoid(x: f32) -> f32 {
 pub struct RgbToSpectrumTable {
     res: usize,
     z_nodes: Vec<f32>,
-    coeffs: Vec<f32>,
+    /// The coefficients as stored (little-endian f32), read where a lookup needs them:
+    /// decoding all 9 MiB up front was two thirds of a small scene's start-up.
+    coeffs: &'static [u8],
 }
 
 impl RgbToSpectrumTable {
@@ -73,23 +75,26 @@ impl RgbToSpectrumTable {
 
     /// Reads the binary format of the original `rgb2spec` ("SPEC", u32 res, res floats of
     /// z nodes, 3 * res^3 * 3 coefficient floats, little-endian).
-    fn from_bytes(b: &[u8]) -> Option<Self> {
+    fn from_bytes(b: &'static [u8]) -> Option<Self> {
         if b.len() < 8 || &b[0..4] != b"SPEC" {
             return None;
         }
         let res = u32::from_le_bytes(b[4..8].try_into().ok()?) as usize;
-        let floats: Vec<f32> = b[8..]
-            .chunks_exact(4)
-            .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
-            .collect();
-        if floats.len() != res + 9 * res * res * res {
+        if res < 2 || b.len() != 8 + 4 * (res + 9 * res * res * res) {
             return None;
         }
+        let (z, coeffs) = b[8..].split_at(4 * res);
         Some(Self {
             res,
-            z_nodes: floats[..res].to_vec(),
-            coeffs: floats[res..].to_vec(),
+            z_nodes: z.chunks_exact(4).map(le_f32).collect(),
+            coeffs,
         })
+    }
+
+    /// Coefficient `i` of the table.
+    #[inline]
+    fn coeff(&self, i: usize) -> f32 {
+        le_f32(&self.coeffs[4 * i..4 * i + 4])
     }
 
     /// Coefficients of the sigmoid spectrum whose reflectance under the colour space's
@@ -125,7 +130,7 @@ impl RgbToSpectrumTable {
         let dy = y - yi as f32;
         let dz = (z - self.z_nodes[zi]) / (self.z_nodes[zi + 1] - self.z_nodes[zi]);
         let at = |xo: usize, yo: usize, zo: usize, c: usize| {
-            self.coeffs[3 * ((((maxc * res) + zi + zo) * res + yi + yo) * res + xi + xo) + c]
+            self.coeff(3 * ((((maxc * res) + zi + zo) * res + yi + yo) * res + xi + xo) + c)
         };
         let mut c = [0.0; 3];
         for (i, ci) in c.iter_mut().enumerate() {
@@ -146,6 +151,10 @@ impl RgbToSpectrumTable {
         }
         SigmoidPolynomial { c }
     }
+}
+
+fn le_f32(b: &[u8]) -> f32 {
+    f32::from_le_bytes([b[0], b[1], b[2], b[3]])
 }
 
 /// Largest index i with nodes[i] <= x, clamped to [0, len - 2].
