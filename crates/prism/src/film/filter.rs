@@ -128,11 +128,12 @@ fn windowed_sinc(x: f32, radius: f32, tau: f32) -> f32 {
 
 /// Equal-probability segments of each axis's table: fine enough that even the tails,
 /// where the density falls to zero within one segment, follow |f| closely (1024 are not:
-/// `sampled_offsets_follow_the_filter_shape` fails). A positive filter's sampling reads
-/// only the 32 KiB of quantiles, and both axes share them where they can: the two tables
-/// of quantiles and densities (128 KiB) missed the L1 cache often enough to cost 3-4 % of
-/// a cornell render (`perf annotate` of the pixel loop).
-const FILTER_TABLE_SEGMENTS: usize = 8192;
+/// `sampled_offsets_follow_the_filter_shape` fails), and few enough to stay in the L1
+/// cache. A positive filter's sampling reads only the quantiles (8 KiB), and both axes
+/// share them where they can: with 8192 segments, the two tables of quantiles and
+/// densities (128 KiB) missed the L1 cache often enough to cost 3-4 % of a cornell render
+/// (`perf annotate` of the pixel loop).
+const FILTER_TABLE_SEGMENTS: usize = 2048;
 
 /// Draws filter offsets by importance. Every pbrt-v4 filter is a product f(x) g(y), so
 /// each axis is sampled from its own |factor| through an O(1) inverse-CDF table.

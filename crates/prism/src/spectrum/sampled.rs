@@ -137,6 +137,13 @@ impl IndexMut<usize> for SampledSpectrum {
     }
 }
 
+/// Segments of the wavelength-sampling table. Every camera sample reads it at four
+/// stratified places, so it must stay in the L1 cache: with 4096 segments (32 KiB) these
+/// reads were half of a cornell render's L1 misses (cachegrind); 1024 take 8 KiB. The
+/// density is exact for the map whatever the count; the count only sets how closely the
+/// map follows pbrt-v4's density.
+const VISIBLE_TABLE_SEGMENTS: usize = 1024;
+
 /// The wavelengths (nm) a path carries and their sampling densities (1/nm).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SampledWavelengths {
@@ -148,16 +155,17 @@ impl SampledWavelengths {
     /// Hero wavelength from `u` by importance sampling `visible_pdf`, the others at
     /// offsets of 1/N in primary sample space, so the set is stratified.
     ///
-    /// The inverse CDF is tabulated at 4096 exact quantiles (see `InverseCdfTable`): the
-    /// density returned is exactly that of the sampling map, within 0.1% of
-    /// `visible_wavelength_pdf` over most of the range (0.8% at 830 nm), at a fraction of the cost of atanh and cosh.
+    /// The inverse CDF is tabulated at `VISIBLE_TABLE_SEGMENTS` exact quantiles (see
+    /// `InverseCdfTable`): the density returned is exactly that of the sampling map,
+    /// within 0.4% of `visible_wavelength_pdf` at its peak and 6% at 830 nm, at a fraction
+    /// of the cost of atanh and cosh.
     #[inline]
     pub fn sample_visible(u: f32) -> Self {
         static TABLE: OnceLock<InverseCdfTable> = OnceLock::new();
         let table = TABLE.get_or_init(|| {
             InverseCdfTable::from_quantile(
                 |u| sample_visible_wavelength_f64(u).clamp(LAMBDA_MIN as f64, LAMBDA_MAX as f64),
-                4096,
+                VISIBLE_TABLE_SEGMENTS,
             )
         });
         let mut lambda = [0.0; N_LAMBDA];
@@ -265,9 +273,9 @@ mod tests {
             let w = SampledWavelengths::sample_visible(u);
             let (l, p) = (w.lambda()[0], w.pdf()[0]);
             assert!((l - sample_visible_wavelength(u)).abs() < 0.05, "{u}: {l}");
-            // Piecewise-constant over segments of width w = 1 / (4096 p): off by at most
-            // |d ln pdf / d lambda| * w = 0.0144 w (0.06% at the peak, 0.8% at 830 nm).
-            let tol = 0.0144 / (4096.0 * p) + 1e-4;
+            // Piecewise-constant over segments of width w = 1 / (n p): off by at most
+            // |d ln pdf / d lambda| * w = 0.0144 w (0.4% at the peak, 6% at 830 nm).
+            let tol = 0.0144 / (VISIBLE_TABLE_SEGMENTS as f32 * p) + 1e-4;
             assert!(
                 (p / visible_wavelength_pdf(l) - 1.0).abs() < tol,
                 "{l}: {p}"

@@ -29,7 +29,9 @@ impl DenseSpectrum {
         }
         let i = (x as usize).min(CIE_SAMPLES - 2);
         let t = x - i as f32;
-        self.values[i] * (1.0 - t) + self.values[i + 1] * t
+        // The same arithmetic as `eval_sampled`, so that both give the same bits.
+        let (a, b) = (self.values[i], self.values[i + 1]);
+        a + (b - a) * t
     }
     /// All four wavelengths at once: the index and weight arithmetic runs in SIMD lanes
     /// and only the table reads are scalar.
@@ -178,6 +180,29 @@ impl Spectrum {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A dense spectrum's scalar and four-lane lookups give the same bits, so a value
+    /// does not depend on which of them a caller used.
+    #[test]
+    fn dense_lookups_agree_bit_for_bit() {
+        let d = DenseSpectrum::from_fn(|l| 1.0 + 0.5 * (l * 0.037).sin());
+        let mut rng = crate::sampling::rng::SplitMix64::new(3);
+        for _ in 0..10_000 {
+            let (a, b) = rng.uniform2();
+            let w = SampledWavelengths::sample_visible(a);
+            let s = d.eval_sampled(&w);
+            for (k, &l) in w.lambda().iter().enumerate() {
+                assert_eq!(s[k].to_bits(), d.eval(l).to_bits(), "{l} nm");
+            }
+            let l = 360.0 + 469.99 * b;
+            let w = SampledWavelengths::from_parts([l; 4], [1.0; 4]);
+            assert_eq!(
+                d.eval_sampled(&w)[0].to_bits(),
+                d.eval(l).to_bits(),
+                "{l} nm"
+            );
+        }
+    }
 
     #[test]
     fn planck_reference_values() {
