@@ -100,13 +100,33 @@ def build():
         fail('cargo build failed')
 
 
+def cpu_ticks():
+    """(steal, total) jiffies of all CPUs from /proc/stat, or None where there is none."""
+    try:
+        with open('/proc/stat') as f:
+            v = [int(x) for x in f.readline().split()[1:]]
+    except (OSError, ValueError):
+        return None
+    # user nice system idle iowait irq softirq steal [guest guest_nice: inside user]
+    return (v[7] if len(v) > 7 else 0), sum(v[:8])
+
+
+def steal_share(before, after):
+    """Share of the machine's CPU time the hypervisor took between two cpu_ticks()."""
+    if before is None or after is None or after[1] <= before[1]:
+        return None
+    return round((after[0] - before[0]) / (after[1] - before[1]), 3)
+
+
 def run_prism(scene, res, spp, threads, out):
     """One `prism render`; returns wall seconds of the whole process and its summary line."""
     cmd = [PRISM, 'render', scene_file(scene), '-o', out, '--spp', str(spp),
            '--threads', str(threads), '--seed', str(SEED), '--resolution', f'{res}x{res}']
+    ticks = cpu_ticks()
     t = time.perf_counter()
     p = subprocess.run(cmd, capture_output=True, text=True)
     wall = time.perf_counter() - t
+    steal = steal_share(ticks, cpu_ticks())
     if p.returncode:
         fail(f'failed: {shlex.join(cmd)}\n{p.stderr}')
     m = SUMMARY.search(p.stderr)
@@ -115,7 +135,7 @@ def run_prism(scene, res, spp, threads, out):
     samples = int(m.group(3))
     if m.group(5) or samples != res * res * spp:
         fail(f'prism took {samples} samples, expected {res * res * spp}: {m.group(0)}')
-    return {'seconds_wall': round(wall, 4), 'seconds_render': float(m.group(6)),
+    return {'seconds_wall': round(wall, 4), 'steal': steal, 'seconds_render': float(m.group(6)),
             'msamples_per_s_reported': float(m.group(7)), 'mrays_per_s': float(m.group(8)),
             'summary': m.group(0)}
 
@@ -123,12 +143,16 @@ def run_prism(scene, res, spp, threads, out):
 def run_harness(script, *args):
     """Run a harness script under the venv python; returns (its JSON line, wall seconds)."""
     cmd = [VENV_PYTHON, script] + [str(a) for a in args]
+    ticks = cpu_ticks()
     t = time.perf_counter()
     p = subprocess.run(cmd, cwd=PEERS, capture_output=True, text=True)
     wall = time.perf_counter() - t
+    steal = steal_share(ticks, cpu_ticks())
     if p.returncode:
         fail(f'failed: {shlex.join(cmd)}\n{p.stdout}\n{p.stderr}')
-    return json.loads([ln for ln in p.stdout.splitlines() if ln.startswith('{')][-1]), wall
+    r = json.loads([ln for ln in p.stdout.splitlines() if ln.startswith('{')][-1])
+    r['steal'] = steal
+    return r, wall
 
 
 def run_mitsuba(scene, res, maxdepth, spp, threads, out):
@@ -161,18 +185,21 @@ def bench_scene(scene, a):
     img = os.path.join(OUT, 'img')
     prism_out, mitsuba_out = (os.path.join(img, f'{p}-{scene}.exr') for p in ('prism', 'mitsuba'))
     prism = mitsuba = None
-    prism_runs, mitsuba_runs = [], []
+    prism_runs, mitsuba_runs, prism_steal, mitsuba_steal = [], [], [], []
     for i in range(a.runs):  # interleaved, so both see the same machine load
         print(f'{scene}: run {i + 1}/{a.runs}', file=sys.stderr)
         r = run_prism(scene, res, a.spp, a.threads, prism_out + '.tmp.exr')
         prism_runs.append(r['seconds_wall'])
+        prism_steal.append(r['steal'])
         prism = keep_best(prism, r, 'seconds_wall', prism_out + '.tmp.exr', prism_out)
         r = run_mitsuba(scene, res, maxdepth, a.spp, a.threads, mitsuba_out + '.tmp.exr')
         mitsuba_runs.append(r['seconds_render'])
+        mitsuba_steal.append(r['steal'])
         mitsuba = keep_best(mitsuba, r, 'seconds_render', mitsuba_out + '.tmp.exr', mitsuba_out)
     prism['msamples_per_s'] = round(res * res * a.spp / prism['seconds_wall'] / 1e6, 4)
-    prism.update(seconds_wall_runs=prism_runs, image=prism_out, **compare(prism_out, scene))
-    mitsuba.update(seconds_render_runs=mitsuba_runs, image=mitsuba_out,
+    prism.update(seconds_wall_runs=prism_runs, steal_runs=prism_steal, image=prism_out,
+                 **compare(prism_out, scene))
+    mitsuba.update(seconds_render_runs=mitsuba_runs, steal_runs=mitsuba_steal, image=mitsuba_out,
                    **compare(mitsuba_out, scene))
     return {'scene': scene, 'res': res, 'maxdepth': maxdepth, 'spp': a.spp,
             'threads': a.threads, 'ratio': prism['msamples_per_s'] / mitsuba['msamples_per_s'],
@@ -194,6 +221,11 @@ def targets(rows):
 def fmt_runs(times):
     """'1.23, 1.31' for a list of seconds."""
     return ', '.join(f'{t:.2f}' for t in times)
+
+
+def fmt_steal(shares):
+    """'12, 30' (per cent) for a list of steal shares; '-' where unknown."""
+    return ', '.join('-' if x is None else f'{100 * x:.0f}' for x in shares)
 
 
 def report(rows, checks, a):
@@ -239,6 +271,17 @@ def report(rows, checks, a):
                      f'| {m["seconds_render"]:.2f} ({fmt_runs(m["seconds_render_runs"])}) '
                      f'| {m["seconds_render_cold"]:.2f} '
                      f'| {m["seconds_total"]:.2f} | {m["seconds_wall"]:.2f} |')
+    lines += [
+        '',
+        'CPU time taken by the hypervisor (steal, /proc/stat) during each run, per cent of '
+        'the machine, runs in order; a run with much steal is slow for reasons of its own:',
+        '',
+        '| scene | prism runs | Mitsuba runs (whole harness process) |',
+        '|---|---|---|',
+    ]
+    for r in rows:
+        lines.append(f'| {r["scene"]} | {fmt_steal(r["prism"]["steal_runs"])} '
+                     f'| {fmt_steal(r["mitsuba"]["steal_runs"])} |')
     lines += ['', 'Targets:', '']
     lines += [f'- {"PASS" if ok else "FAIL"} {scene}: {what} ({value})'
               for what, scene, ok, value in checks]
