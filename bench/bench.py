@@ -108,7 +108,9 @@ def cpu_ticks():
     except (OSError, ValueError):
         return None
     # user nice system idle iowait irq softirq steal [guest guest_nice: inside user]
-    return (v[7] if len(v) > 7 else 0), sum(v[:8])
+    if len(v) < 8:
+        return None
+    return v[7], sum(v[:8])
 
 
 def steal_share(before, after):

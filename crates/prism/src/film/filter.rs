@@ -126,13 +126,14 @@ fn windowed_sinc(x: f32, radius: f32, tau: f32) -> f32 {
     }
 }
 
-/// Equal-probability segments of each axis's table: fine enough that even the tails,
-/// where the density falls to zero within one segment, follow |f| closely (1024 are not:
-/// `sampled_offsets_follow_the_filter_shape` fails), and few enough to stay in the L1
-/// cache. A positive filter's sampling reads only the quantiles (8 KiB), and both axes
-/// share them where they can: with 8192 segments, the two tables of quantiles and
-/// densities (128 KiB) missed the L1 cache often enough to cost 3-4 % of a cornell render
-/// (`perf annotate` of the pixel loop).
+/// Equal-probability segments of each axis's table. Each holds exactly 1/N of |f|'s mass
+/// (its ends are exact quantiles), so the sampled offsets give any interval its true mass
+/// to within 2/N; only inside a segment is the density flattened, which matters in the
+/// tails, where one segment spans a wide stretch of low density. N is also few enough to
+/// stay in the L1 cache: a positive filter's sampling reads only the quantiles (8 KiB),
+/// and both axes share them where they can. With 8192 segments, the two tables of
+/// quantiles and densities (128 KiB) missed the L1 cache often enough to cost 3-4 % of a
+/// cornell render (`perf annotate` of the pixel loop).
 const FILTER_TABLE_SEGMENTS: usize = 2048;
 
 /// Draws filter offsets by importance. Every pbrt-v4 filter is a product f(x) g(y), so
@@ -262,39 +263,54 @@ mod tests {
         assert!(wsum > 0.0);
     }
 
-    /// The x offsets of a Gaussian's samples follow its x factor: a histogram of 200,000
-    /// samples in 30 bins matches f_x / integral(f_x), each bin within 4 binomial standard
-    /// errors (sqrt(p (1 - p) / n)).
+    /// Checks that the offsets `fs` draws along `axis` follow the filter's factor there: a
+    /// histogram of 200,000 samples in 30 bins matches f_axis / integral(f_axis), each bin
+    /// within 4 binomial standard errors (sqrt(p (1 - p) / n)) plus the table's own bound:
+    /// its segments hold exactly 1/N of the mass each, so an interval's sampled mass is off
+    /// only in the two segments it cuts, by at most 2/N.
+    fn assert_axis_follows_the_filter(f: Filter, axis: usize, seed: u64) {
+        let fs = FilterSampler::new(f);
+        let r = f.radius()[axis];
+        let mut rng = crate::sampling::rng::SplitMix64::new(seed);
+        let (n, bins) = (200_000usize, 30usize);
+        let mut hist = vec![0usize; bins];
+        for _ in 0..n {
+            let (a, b) = rng.uniform2();
+            let (p, _) = fs.sample(Vec2::new(a, b));
+            let v = [p.x, p.y][axis];
+            assert!(v.abs() <= r, "{v} beyond the radius {r}");
+            hist[(((v + r) / (2.0 * r) * bins as f32) as usize).min(bins - 1)] += 1;
+        }
+        let m = 100 * bins;
+        let fa: Vec<f64> = (0..m)
+            .map(|i| f.eval_axis(axis, -r + 2.0 * r * (i as f32 + 0.5) / m as f32) as f64)
+            .collect();
+        let total: f64 = fa.iter().sum();
+        for k in 0..bins {
+            let p: f64 = fa[k * 100..(k + 1) * 100].iter().sum::<f64>() / total;
+            let got = hist[k] as f64 / n as f64;
+            let se = (p * (1.0 - p) / n as f64).sqrt();
+            let table = 2.0 / FILTER_TABLE_SEGMENTS as f64;
+            assert!(
+                (got - p).abs() < 4.0 * se + table,
+                "axis {axis} bin {k}: {got} vs {p}"
+            );
+        }
+    }
+
+    /// A Gaussian's offsets follow its factor along both axes.
     #[test]
     fn sampled_offsets_follow_the_filter_shape() {
         let f = Filter::Gaussian {
             radius: Vec2::splat(1.5),
             sigma: 0.5,
         };
-        let fs = FilterSampler::new(f);
-        let mut rng = crate::sampling::rng::SplitMix64::new(11);
-        let (n, bins) = (200_000usize, 30usize);
-        let mut hist = vec![0usize; bins];
-        for _ in 0..n {
-            let (a, b) = rng.uniform2();
-            let (p, _) = fs.sample(Vec2::new(a, b));
-            hist[(((p.x + 1.5) / 3.0 * bins as f32) as usize).min(bins - 1)] += 1;
-        }
-        let m = 100 * bins;
-        let fx: Vec<f64> = (0..m)
-            .map(|i| f.eval_axis(0, -1.5 + 3.0 * (i as f32 + 0.5) / m as f32) as f64)
-            .collect();
-        let total: f64 = fx.iter().sum();
-        for k in 0..bins {
-            let p: f64 = fx[k * 100..(k + 1) * 100].iter().sum::<f64>() / total;
-            let got = hist[k] as f64 / n as f64;
-            let se = (p * (1.0 - p) / n as f64).sqrt();
-            assert!((got - p).abs() < 4.0 * se + 1e-6, "bin {k}: {got} vs {p}");
-        }
+        assert_axis_follows_the_filter(f, 0, 11);
+        assert_axis_follows_the_filter(f, 1, 12);
     }
 
-    /// Equal radii share one table, which must be the y axis's as much as the x axis's;
-    /// unequal radii keep a table each.
+    /// Equal radii share one table; unequal radii keep one each, and each axis follows
+    /// its own factor.
     #[test]
     fn axes_share_a_table_only_when_they_are_alike() {
         let alike = FilterSampler::new(Filter::Gaussian {
@@ -302,22 +318,16 @@ mod tests {
             sigma: 0.5,
         });
         assert!(matches!(alike.tables, Some((_, None))));
-        let wide_y = FilterSampler::new(Filter::Gaussian {
+        let wide_y = Filter::Gaussian {
             radius: Vec2::new(1.5, 2.5),
             sigma: 0.5,
-        });
-        let mut rng = crate::sampling::rng::SplitMix64::new(5);
-        let mut max_y = 0.0f32;
-        for _ in 0..10_000 {
-            let (a, b) = rng.uniform2();
-            let (p, _) = alike.sample(Vec2::new(a, b));
-            let (q, _) = alike.sample(Vec2::new(b, a));
-            assert_eq!(p.y, q.x);
-            let (w, _) = wide_y.sample(Vec2::new(a, b));
-            assert!(w.x.abs() <= 1.5 && w.y.abs() <= 2.5);
-            max_y = max_y.max(w.y.abs());
-        }
-        assert!(max_y > 1.6, "{max_y}");
+        };
+        assert!(matches!(
+            FilterSampler::new(wide_y).tables,
+            Some((_, Some(_)))
+        ));
+        assert_axis_follows_the_filter(wide_y, 0, 13);
+        assert_axis_follows_the_filter(wide_y, 1, 14);
     }
 
     /// Mitchell's negative lobes: E[f / pdf] is still the signed integral.

@@ -80,7 +80,13 @@ impl RgbToSpectrumTable {
             return None;
         }
         let res = u32::from_le_bytes(b[4..8].try_into().ok()?) as usize;
-        if res < 2 || b.len() != 8 + 4 * (res + 9 * res * res * res) {
+        // res z nodes and 9 res^3 coefficients, checked so no header can overflow it.
+        let bytes = (res.checked_pow(3))
+            .and_then(|r3| r3.checked_mul(9))
+            .and_then(|c| c.checked_add(res))
+            .and_then(|f| f.checked_mul(4))
+            .and_then(|n| n.checked_add(8));
+        if res < 2 || bytes != Some(b.len()) {
             return None;
         }
         let (z, coeffs) = b[8..].split_at(4 * res);
@@ -227,6 +233,22 @@ impl RgbIlluminantSpectrum {
 mod tests {
     use super::*;
     use crate::spectrum::color::{spectrum_to_xyz_reflectance_d65, xyz_to_linear_srgb};
+
+    /// The embedded table is accepted; a short one, a long one, a wrong magic and a
+    /// resolution whose size overflows are not.
+    #[test]
+    fn only_a_well_formed_table_is_read() {
+        assert!(RgbToSpectrumTable::from_bytes(TABLE_BYTES).is_some());
+        assert!(RgbToSpectrumTable::from_bytes(&TABLE_BYTES[..TABLE_BYTES.len() - 4]).is_none());
+        let longer: &'static [u8] = Vec::leak([TABLE_BYTES, &[0; 4]].concat());
+        assert!(RgbToSpectrumTable::from_bytes(longer).is_none());
+        let mut magic = TABLE_BYTES.to_vec();
+        magic[0] = b'X';
+        assert!(RgbToSpectrumTable::from_bytes(Vec::leak(magic)).is_none());
+        let mut huge = TABLE_BYTES[..64].to_vec();
+        huge[4..8].copy_from_slice(&u32::MAX.to_le_bytes());
+        assert!(RgbToSpectrumTable::from_bytes(Vec::leak(huge)).is_none());
+    }
 
     #[test]
     fn grey_is_constant() {

@@ -157,7 +157,8 @@ impl SampledWavelengths {
     ///
     /// The inverse CDF is tabulated at `VISIBLE_TABLE_SEGMENTS` exact quantiles (see
     /// `InverseCdfTable`): the density returned is exactly that of the sampling map,
-    /// within 0.4% of `visible_wavelength_pdf` at its peak and 6% at 830 nm, at a fraction
+    /// which follows `visible_wavelength_pdf` to within the slope of its logarithm times a
+    /// segment's width (under 6 % at 830 nm, where the segments are widest), at a fraction
     /// of the cost of atanh and cosh.
     #[inline]
     pub fn sample_visible(u: f32) -> Self {

@@ -40,8 +40,9 @@ impl DenseSpectrum {
         let l = glam::Vec4::from_array(lambda.lambda()) - glam::Vec4::splat(CIE_LAMBDA_MIN);
         let last = (CIE_SAMPLES - 1) as f32;
         let inside = l.cmpge(glam::Vec4::ZERO) & l.cmple(glam::Vec4::splat(last));
-        let x = l.clamp(glam::Vec4::ZERO, glam::Vec4::splat(last - 1e-3));
-        let i = x.floor();
+        // The last segment takes x = last itself (t = 1), as in `eval`.
+        let x = l.clamp(glam::Vec4::ZERO, glam::Vec4::splat(last));
+        let i = x.floor().min(glam::Vec4::splat(last - 1.0));
         let t = x - i;
         // Through i32 (f32 to usize is a dozen instructions a lane) and capped, so the
         // reads need no bounds checks.
@@ -195,6 +196,15 @@ mod tests {
                 assert_eq!(s[k].to_bits(), d.eval(l).to_bits(), "{l} nm");
             }
             let l = 360.0 + 469.99 * b;
+            let w = SampledWavelengths::from_parts([l; 4], [1.0; 4]);
+            assert_eq!(
+                d.eval_sampled(&w)[0].to_bits(),
+                d.eval(l).to_bits(),
+                "{l} nm"
+            );
+        }
+        // The ends, and just inside them.
+        for l in [360.0, 360.0005, 829.9995, 830.0] {
             let w = SampledWavelengths::from_parts([l; 4], [1.0; 4]);
             assert_eq!(
                 d.eval_sampled(&w)[0].to_bits(),
