@@ -81,7 +81,8 @@ impl RgbToSpectrumTable {
         }
         let res = u32::from_le_bytes(b[4..8].try_into().ok()?) as usize;
         // res z nodes and 9 res^3 coefficients, checked so no header can overflow it.
-        let bytes = (res.checked_pow(3))
+        let bytes = res
+            .checked_pow(3)
             .and_then(|r3| r3.checked_mul(9))
             .and_then(|c| c.checked_add(res))
             .and_then(|f| f.checked_mul(4))
