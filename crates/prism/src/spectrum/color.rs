@@ -111,7 +111,8 @@ pub fn sampled_to_linear_srgb(l: SampledSpectrum, lambda: &SampledWavelengths) -
         let x = lam - CIE_LAMBDA_MIN;
         // Outside the table the weight is forced to zero, so no branch on the range.
         let wi = if (0.0..=last).contains(&x) { w[i] } else { 0.0 };
-        let x = x.clamp(0.0, last - 1e-3);
+        // The last segment takes x = last itself (f = 1), as `DenseSpectrum` does.
+        let x = x.clamp(0.0, last);
         // Through u32 (f32 to usize costs a dozen instructions) and capped, so the reads
         // need no bounds checks.
         let k = (x as u32 as usize).min(CIE_SAMPLES - 2);
@@ -207,6 +208,18 @@ mod tests {
                 (a[c] - b[c]).abs() < 1e-4 * (1.0 + b[c].abs()),
                 "{a:?} {b:?}"
             );
+        }
+    }
+
+    /// At the table's two ends a sample reads exactly the end rows.
+    #[test]
+    fn rgb_table_ends_are_its_end_rows() {
+        let t = &rgb_cmf().v;
+        let max = super::super::data::cie::CIE_LAMBDA_MAX;
+        for (l, row) in [(CIE_LAMBDA_MIN, t[0]), (max, t[CIE_SAMPLES - 1])] {
+            let lambda = SampledWavelengths::from_parts([l; 4], [1.0; 4]);
+            let rgb = sampled_to_linear_srgb(SampledSpectrum::ONE, &lambda);
+            assert_eq!(rgb, [row.x, row.y, row.z], "{l} nm");
         }
     }
 
