@@ -182,109 +182,130 @@ impl Bvh4 {
         o: Vec3,
         d: Vec3,
         t_max: &mut f32,
-        leaf: impl FnMut(u32, &mut f32) -> bool,
-    ) {
-        // The stack is zeroed per ray, which costs as much as a few node tests on a small
-        // scene, so it is sized to the hierarchy (a closest-hit push writes three slots,
-        // whatever it keeps).
-        let need = self.stack_need + 2;
-        let (mut s16, mut s40, mut s64, mut heap);
-        let stack: &mut [(u32, f32)] = if need <= 16 {
-            s16 = [(0, 0.0); 16];
-            &mut s16
-        } else if need <= 40 {
-            s40 = [(0, 0.0); 40];
-            &mut s40
-        } else if need <= STACK {
-            s64 = [(0, 0.0); STACK];
-            &mut s64
-        } else {
-            heap = vec![(0, 0.0); need];
-            &mut heap
-        };
-        self.traverse_with::<ANY>(stack, o, d, t_max, leaf);
-    }
-
-    #[inline(always)]
-    fn traverse_with<const ANY: bool>(
-        &self,
-        stack: &mut [(u32, f32)],
-        o: Vec3,
-        d: Vec3,
-        t_max: &mut f32,
         mut leaf: impl FnMut(u32, &mut f32) -> bool,
     ) {
-        let ray = RayBox4::new(o, d);
-        let nodes = &self.nodes[..];
-        let mut sp = 0usize;
-        let mut cur = 0u32;
-        loop {
-            if cur & LEAF == 0 {
-                let n = &nodes[cur as usize];
-                let (hit, tnear) = ray.hit(n, *t_max);
-                let mask = hit.bitmask();
-                if mask != 0 {
-                    if mask & (mask - 1) == 0 {
-                        cur = n.child[mask.trailing_zeros() as usize & 3];
-                        continue;
-                    }
-                    if ANY {
-                        // Any hit ends the query, so the order is free: the hit lanes
-                        // in turn, without sorting (the distances are not needed).
-                        let mut rest = mask & (mask - 1);
-                        cur = n.child[mask.trailing_zeros() as usize & 3];
-                        while rest != 0 {
-                            stack[sp].0 = n.child[rest.trailing_zeros() as usize & 3];
-                            sp += 1;
-                            rest &= rest - 1;
-                        }
-                        continue;
-                    }
-                    // Sort keys of entry distance (t >= 0, so its bits order like it) with
-                    // the lane in the two low bits; missed lanes sort last as +inf.
-                    let t = Vec4::select(hit, tnear, Vec4::INFINITY).to_array();
-                    let mut k = [0u32; 4];
-                    for i in 0..4 {
-                        k[i] = (t[i].to_bits() & !3) | i as u32;
-                    }
-                    let cx = |k: &mut [u32; 4], a: usize, b: usize| {
-                        let (lo, hi) = (k[a].min(k[b]), k[a].max(k[b]));
-                        k[a] = lo;
-                        k[b] = hi;
-                    };
-                    // A sorting network for four keys.
-                    cx(&mut k, 0, 1);
-                    cx(&mut k, 2, 3);
-                    cx(&mut k, 0, 2);
-                    cx(&mut k, 1, 3);
-                    cx(&mut k, 1, 2);
-                    // Push the hit children but the nearest, farthest first, without
-                    // branches: three slots are written, `hits - 1` kept. The stored
-                    // distance is rounded down, so the culling stays conservative.
-                    let hits = mask.count_ones() as usize;
-                    let entry = |key: u32| (n.child[(key & 3) as usize], f32::from_bits(key & !3));
-                    stack[sp] = entry(k[(hits - 1) & 3]);
-                    stack[sp + 1] = entry(k[hits.wrapping_sub(2) & 3]);
-                    stack[sp + 2] = entry(k[hits.wrapping_sub(3) & 3]);
-                    sp += hits - 1;
-                    cur = n.child[(k[0] & 3) as usize];
-                    continue;
+        with_stack(
+            self.stack_need + 2,
+            #[inline(always)]
+            |stack| {
+                let mut walk = Walk::new(o, d, stack);
+                while walk.step::<ANY>(&self.nodes, t_max, &mut leaf) {}
+            },
+        );
+    }
+}
+
+/// Runs `f` with a zeroed traversal stack of at least `need` entries. The stack is
+/// zeroed per ray, which costs as much as a few node tests on a small scene, so it is
+/// sized to the hierarchy (a closest-hit push writes three slots, whatever it keeps).
+#[inline(always)]
+fn with_stack(need: usize, f: impl FnOnce(&mut [(u32, f32)])) {
+    if need <= 16 {
+        f(&mut [(0, 0.0); 16]);
+    } else if need <= 40 {
+        f(&mut [(0, 0.0); 40]);
+    } else if need <= STACK {
+        f(&mut [(0, 0.0); STACK]);
+    } else {
+        f(&mut vec![(0, 0.0); need]);
+    }
+}
+
+/// One ray's walk through the hierarchy, a node or a leaf per [`Walk::step`].
+struct Walk<'s> {
+    ray: RayBox4,
+    stack: &'s mut [(u32, f32)],
+    sp: usize,
+    /// The node or leaf the next step visits.
+    cur: u32,
+}
+
+impl<'s> Walk<'s> {
+    #[inline(always)]
+    fn new(o: Vec3, d: Vec3, stack: &'s mut [(u32, f32)]) -> Self {
+        Self {
+            ray: RayBox4::new(o, d),
+            stack,
+            sp: 0,
+            cur: 0,
+        }
+    }
+
+    /// Visits the current node (pushing its hit children but the nearest, which comes
+    /// next) or tests the current leaf; false once the walk is over.
+    #[inline(always)]
+    fn step<const ANY: bool>(
+        &mut self,
+        nodes: &[Node4],
+        t_max: &mut f32,
+        leaf: &mut impl FnMut(u32, &mut f32) -> bool,
+    ) -> bool {
+        let stack = &mut *self.stack;
+        let cur = self.cur;
+        if cur & LEAF == 0 {
+            let n = &nodes[cur as usize];
+            let (hit, tnear) = self.ray.hit(n, *t_max);
+            let mask = hit.bitmask();
+            if mask != 0 {
+                if mask & (mask - 1) == 0 {
+                    self.cur = n.child[mask.trailing_zeros() as usize & 3];
+                    return true;
                 }
-            } else {
-                if leaf(cur & !LEAF, t_max) {
-                    return;
+                if ANY {
+                    // Any hit ends the query, so the order is free: the hit lanes in
+                    // turn, without sorting (the distances are not needed).
+                    let mut rest = mask & (mask - 1);
+                    self.cur = n.child[mask.trailing_zeros() as usize & 3];
+                    while rest != 0 {
+                        stack[self.sp].0 = n.child[rest.trailing_zeros() as usize & 3];
+                        self.sp += 1;
+                        rest &= rest - 1;
+                    }
+                    return true;
                 }
+                // Sort keys of entry distance (t >= 0, so its bits order like it) with
+                // the lane in the two low bits; missed lanes sort last as +inf.
+                let t = Vec4::select(hit, tnear, Vec4::INFINITY).to_array();
+                let mut k = [0u32; 4];
+                for i in 0..4 {
+                    k[i] = (t[i].to_bits() & !3) | i as u32;
+                }
+                let cx = |k: &mut [u32; 4], a: usize, b: usize| {
+                    let (lo, hi) = (k[a].min(k[b]), k[a].max(k[b]));
+                    k[a] = lo;
+                    k[b] = hi;
+                };
+                // A sorting network for four keys.
+                cx(&mut k, 0, 1);
+                cx(&mut k, 2, 3);
+                cx(&mut k, 0, 2);
+                cx(&mut k, 1, 3);
+                cx(&mut k, 1, 2);
+                // Push the hit children but the nearest, farthest first, without
+                // branches: three slots are written, `hits - 1` kept. The stored
+                // distance is rounded down, so the culling stays conservative.
+                let hits = mask.count_ones() as usize;
+                let entry = |key: u32| (n.child[(key & 3) as usize], f32::from_bits(key & !3));
+                let sp = self.sp;
+                stack[sp] = entry(k[(hits - 1) & 3]);
+                stack[sp + 1] = entry(k[hits.wrapping_sub(2) & 3]);
+                stack[sp + 2] = entry(k[hits.wrapping_sub(3) & 3]);
+                self.sp = sp + hits - 1;
+                self.cur = n.child[(k[0] & 3) as usize];
+                return true;
             }
-            // Pop the next entry that can still hold a closer hit.
-            loop {
-                if sp == 0 {
-                    return;
-                }
-                sp -= 1;
-                if ANY || stack[sp].1 <= *t_max {
-                    cur = stack[sp].0;
-                    break;
-                }
+        } else if leaf(cur & !LEAF, t_max) {
+            return false;
+        }
+        // Pop the next entry that can still hold a closer hit.
+        loop {
+            if self.sp == 0 {
+                return false;
+            }
+            self.sp -= 1;
+            if ANY || stack[self.sp].1 <= *t_max {
+                self.cur = stack[self.sp].0;
+                return true;
             }
         }
     }

@@ -355,34 +355,28 @@ impl Accel {
         ray: &Ray,
         mut t_max: f32,
     ) -> Option<Hit> {
+        let leaves = Leaves {
+            tris,
+            analytic,
+            mixed,
+            shapes,
+        };
         let tri_ray = WatertightRayGroup::new(&WatertightRay::new(ray.o, ray.d));
-        let mut best: Option<(usize, f32, f32)> = None;
+        let mut best = None;
         bvh.traverse::<ANY>(
             ray.o,
             ray.d,
             &mut t_max,
-            #[inline(always)]
-            |payload, t_max| {
-                if payload & MIXED == 0 {
-                    let first = (payload >> GROUP_BITS) as usize;
-                    let n = (payload & (MAX_GROUPS as u32 - 1)) as usize + 1;
-                    return test_groups::<ANY>(&tri_ray, tris, first, n, t_max, &mut best);
-                }
-                // Analytic shapes are rare: their leaves take this slower, out-of-line path.
-                mixed_leaf::<ANY>(
-                    &tri_ray,
-                    tris,
-                    analytic,
-                    &mixed[(payload & !MIXED) as usize],
-                    shapes,
-                    ray,
-                    t_max,
-                    &mut best,
-                )
-            },
+            leaves.tester::<ANY>(&tri_ray, ray, &mut best),
         );
+        self.hit(best, t_max)
+    }
+
+    /// The [`Hit`] of a traversal's best `(slot, b1, b2)` at distance `t`.
+    #[inline(always)]
+    fn hit(&self, best: Option<(usize, f32, f32)>, t: f32) -> Option<Hit> {
         best.map(|(i, b1, b2)| Hit {
-            t: t_max,
+            t,
             shape: self.refs[i],
             b1,
             b2,
@@ -451,13 +445,48 @@ impl Accel {
             sp -= 1;
             node = stack[sp] as usize;
         }
-        best.map(|(i, b1, b2)| Hit {
-            t: t_max,
-            shape: self.refs[i],
-            b1,
-            b2,
-            prim: i as u32,
-        })
+        self.hit(best, t_max)
+    }
+}
+
+/// What the BVH4's leaf payloads point at.
+struct Leaves<'a> {
+    tris: &'a [TriangleGroup],
+    analytic: &'a [u32],
+    mixed: &'a [MixedLeaf],
+    shapes: &'a Shapes,
+}
+
+impl Leaves<'_> {
+    /// The leaf test of one ray's traversal: tests a payload's primitives, lowering
+    /// `t_max` to each hit and recording it in `best` as (slot, b1, b2); true ends an
+    /// any-hit query.
+    #[inline(always)]
+    fn tester<'s, const ANY: bool>(
+        &'s self,
+        tri_ray: &'s WatertightRayGroup,
+        ray: &'s Ray,
+        best: &'s mut Option<(usize, f32, f32)>,
+    ) -> impl FnMut(u32, &mut f32) -> bool + 's {
+        #[inline(always)]
+        move |payload, t_max| {
+            if payload & MIXED == 0 {
+                let first = (payload >> GROUP_BITS) as usize;
+                let n = (payload & (MAX_GROUPS as u32 - 1)) as usize + 1;
+                return test_groups::<ANY>(tri_ray, self.tris, first, n, t_max, best);
+            }
+            // Analytic shapes are rare: their leaves take this slower, out-of-line path.
+            mixed_leaf::<ANY>(
+                tri_ray,
+                self.tris,
+                self.analytic,
+                &self.mixed[(payload & !MIXED) as usize],
+                self.shapes,
+                ray,
+                t_max,
+                best,
+            )
+        }
     }
 }
 

@@ -361,6 +361,7 @@ impl Scene {
 
 /// The surface a hit found in `accel` over `shapes` lands on, what it is made of, and its
 /// area light.
+#[inline(always)]
 pub(crate) fn surface_of(
     shapes: &Shapes,
     accel: &Accel,

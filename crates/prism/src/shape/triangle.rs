@@ -91,7 +91,7 @@ impl TriangleMesh {
 
     /// `surface` with the triangle's vertices already at hand; the index buffer is only
     /// read for per-vertex normals and uvs.
-    #[inline]
+    #[inline(always)]
     pub fn surface_with_vertices(
         &self,
         tri: usize,
