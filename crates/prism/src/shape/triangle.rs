@@ -177,14 +177,12 @@ impl WatertightRay {
         } else {
             2
         };
-        let kx = if kz == 2 { 0 } else { kz + 1 };
-        let ky = if kx == 2 { 0 } else { kx + 1 };
-        let dz = d[kz];
+        let (dx, dy, dz) = rotate(kz, d);
         Self {
             o,
             kz,
-            sx: -d[kx] / dz,
-            sy: -d[ky] / dz,
+            sx: -dx / dz,
+            sy: -dy / dz,
             sz: 1.0 / dz,
         }
     }
@@ -192,13 +190,7 @@ impl WatertightRay {
     /// Hit distance and barycentrics (b1, b2) if the ray hits the triangle in (0, t_max).
     #[inline(always)]
     pub fn intersect(&self, p0: Vec3, p1: Vec3, p2: Vec3, t_max: f32) -> Option<(f32, f32, f32)> {
-        // (kx, ky, kz) is a cyclic rotation of the axes chosen per ray, so this branch is
-        // perfectly predicted and avoids indexed loads.
-        let perm = |v: Vec3| match self.kz {
-            0 => (v.y, v.z, v.x),
-            1 => (v.z, v.x, v.y),
-            _ => (v.x, v.y, v.z),
-        };
+        let perm = |v: Vec3| rotate(self.kz, v);
         let (ax, ay, az) = perm(p0 - self.o);
         let (bx, by, bz) = perm(p1 - self.o);
         let (cx, cy, cz) = perm(p2 - self.o);
@@ -239,6 +231,20 @@ impl WatertightRay {
             return None;
         }
         Some((t, e1 * inv_det, e2 * inv_det))
+    }
+}
+
+/// `v`'s coordinates along (kx, ky, kz), the cyclic rotation of the axes that ends in
+/// `kz`. A match rather than an index: indexing a vector by a run-time axis goes through
+/// memory, and reading back a vector just stored in parts stalls store forwarding (it
+/// was a sixth of the traversal's time, in the per-ray set-up). Within a traversal `kz`
+/// is fixed, so the branch is perfectly predicted.
+#[inline(always)]
+fn rotate(kz: usize, v: Vec3) -> (f32, f32, f32) {
+    match kz {
+        0 => (v.y, v.z, v.x),
+        1 => (v.z, v.x, v.y),
+        _ => (v.x, v.y, v.z),
     }
 }
 
@@ -302,13 +308,9 @@ impl WatertightRayGroup {
             1 => (2, 0),
             _ => (0, 1),
         };
-        let o = ray.o;
+        let (ox, oy, oz) = rotate(ray.kz, ray.o);
         Self {
-            o: [
-                F32x8::splat(o[kx]),
-                F32x8::splat(o[ky]),
-                F32x8::splat(o[ray.kz]),
-            ],
+            o: [F32x8::splat(ox), F32x8::splat(oy), F32x8::splat(oz)],
             k: [kx, ky, ray.kz],
             sx: F32x8::splat(ray.sx),
             sy: F32x8::splat(ray.sy),
