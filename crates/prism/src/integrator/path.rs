@@ -49,7 +49,11 @@ pub fn li(
 
     loop {
         rays.camera_or_bounce += 1;
-        let Some(si) = scene.intersect(&ray, f32::INFINITY) else {
+        // Borrowed where the query left it: moved out of the Option, the interaction
+        // would be copied with wide loads of the narrower stores that just wrote it,
+        // which stall on store forwarding.
+        let hit = scene.intersect(&ray, f32::INFINITY);
+        let Some(si) = &hit else {
             l += beta * escaped_radiance(scene, ray.d, lambda, depth == 0 || prev.specular, &prev);
             break;
         };
@@ -95,10 +99,7 @@ pub fn li(
         let wo = bsdf.render_to_local(si.wo);
 
         if flags.is_non_specular() {
-            l += beta
-                * sample_ld(
-                    scene, &si, &bsdf, wo, ray.time, flags, lambda, sampler, rays,
-                );
+            l += beta * sample_ld(scene, si, &bsdf, wo, ray.time, flags, lambda, sampler, rays);
         } else {
             // Keep the sample dimensions aligned whatever the material.
             sampler.get_1d();

@@ -333,22 +333,30 @@ impl Scene {
     }
 
     fn interaction(&self, ray: &Ray, h: &Hit) -> SurfaceInteraction {
-        let (hit, info, light) = surface_of(
-            &self.shapes,
-            &self.accel,
-            &self.mesh_info,
-            &self.analytic_info,
-            ray,
-            h,
-        );
         // Every ray prism traces carries a unit direction.
-        SurfaceInteraction {
+        let make = |hit, info: ShapeInfo, area_light| SurfaceInteraction {
             hit,
             t: h.t,
             wo: -ray.d,
             material: info.material,
-            area_light: light,
+            area_light,
             media: info.media,
+        };
+        // One construction per kind of shape, so the triangle's surface data goes from
+        // registers to the result: merged with the analytic arm's first, it would land
+        // in a temporary, and copying that with wide loads of the narrow stores that
+        // just wrote it stalls store forwarding (a fifth of this function's time).
+        match h.shape {
+            ShapeRef::Triangle { mesh, tri } => {
+                let (hit, info, light) =
+                    triangle_surface(&self.shapes, &self.accel, &self.mesh_info, mesh, tri, h);
+                make(hit, info, light)
+            }
+            ShapeRef::Analytic(i) => {
+                let (hit, info, light) =
+                    analytic_surface(&self.shapes, &self.analytic_info, i, ray, h);
+                make(hit, info, light)
+            }
         }
     }
 
@@ -372,21 +380,44 @@ pub(crate) fn surface_of(
 ) -> (SurfaceHit, ShapeInfo, Option<u32>) {
     match h.shape {
         ShapeRef::Triangle { mesh, tri } => {
-            let info = mesh_info[mesh as usize];
-            let m = &shapes.meshes[mesh as usize];
-            let s = match accel.triangle_vertices(h.prim) {
-                Some(v) => m.surface_with_vertices(tri as usize, v, h.b1, h.b2),
-                None => m.surface(tri as usize, h.b1, h.b2),
-            };
-            (s, info, info.area_light.map(|l| l + tri))
+            triangle_surface(shapes, accel, mesh_info, mesh, tri, h)
         }
-        ShapeRef::Analytic(i) => {
-            let info = analytic_info[i as usize];
-            (
-                shapes.analytic[i as usize].surface(ray.at(h.t)),
-                info,
-                info.area_light,
-            )
-        }
+        ShapeRef::Analytic(i) => analytic_surface(shapes, analytic_info, i, ray, h),
     }
+}
+
+/// [`surface_of`] for a triangle.
+#[inline(always)]
+fn triangle_surface(
+    shapes: &Shapes,
+    accel: &Accel,
+    mesh_info: &[ShapeInfo],
+    mesh: u32,
+    tri: u32,
+    h: &Hit,
+) -> (SurfaceHit, ShapeInfo, Option<u32>) {
+    let info = mesh_info[mesh as usize];
+    let m = &shapes.meshes[mesh as usize];
+    let v = accel
+        .triangle_vertices(h.prim)
+        .unwrap_or_else(|| m.vertices(tri as usize));
+    let s = m.surface_with_vertices(tri as usize, v, h.b1, h.b2);
+    (s, info, info.area_light.map(|l| l + tri))
+}
+
+/// [`surface_of`] for an analytic shape.
+#[inline(never)]
+fn analytic_surface(
+    shapes: &Shapes,
+    analytic_info: &[ShapeInfo],
+    i: u32,
+    ray: &Ray,
+    h: &Hit,
+) -> (SurfaceHit, ShapeInfo, Option<u32>) {
+    let info = analytic_info[i as usize];
+    (
+        shapes.analytic[i as usize].surface(ray.at(h.t)),
+        info,
+        info.area_light,
+    )
 }
