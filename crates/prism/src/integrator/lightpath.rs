@@ -76,7 +76,8 @@ pub fn trace(
         };
         let ctx = MaterialEvalContext::new(si.hit.p, si.hit.n, si.hit.uv, si.wo);
         let material = scene.materials[si.material as usize].resolve(&ctx);
-        let Some(bxdf) = material.bxdf_for_path(&ctx, lambda) else {
+        let bxdf = material.bxdf_for_path(&ctx, lambda);
+        let Some(bxdf) = &bxdf else {
             // An interface: straight on, no scattering.
             ray = Ray {
                 o: offset_ray_origin(si.hit.p, si.hit.n, ray.d),

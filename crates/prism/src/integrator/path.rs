@@ -78,7 +78,8 @@ pub fn li(
         if depth == max_depth && !matches!(material, Material::Interface) {
             break;
         }
-        let Some(mut bxdf) = material.bxdf_for_path(&ctx, lambda) else {
+        let mut bxdf = material.bxdf_for_path(&ctx, lambda);
+        let Some(bxdf) = &mut bxdf else {
             // An interface: continue straight through without counting a bounce. Light
             // sampling cannot see through it (shadow rays stop there), so emission found
             // beyond it takes the full weight, as after a specular bounce (pbrt-v4).

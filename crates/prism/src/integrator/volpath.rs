@@ -40,7 +40,7 @@ struct PrevVertex {
 enum Scatter<'a> {
     Surface {
         si: &'a SurfaceInteraction,
-        bsdf: &'a Bsdf,
+        bsdf: &'a Bsdf<'a>,
         /// `si.wo` in the BSDF's local frame.
         wo: Vec3,
         flags: BxdfFlags,
@@ -280,12 +280,12 @@ pub fn li(
 
         let ctx = MaterialEvalContext::new(si.hit.p, si.hit.n, si.hit.uv, si.wo);
         let material = scene.materials[si.material as usize].resolve(&ctx);
-        let bxdf = if matches!(material, Material::Interface) {
+        let mut bxdf = if matches!(material, Material::Interface) {
             None
         } else {
             material.bxdf_for_path(&ctx, lambda)
         };
-        let Some(mut bxdf) = bxdf else {
+        let Some(bxdf) = &mut bxdf else {
             // The surface only bounds media: cross it without counting a bounce. Shadow
             // rays cross it too, so emission beyond keeps its MIS weight (pbrt-v4).
             medium = si.media.medium_towards(si.hit.n, ray.d, medium);

@@ -340,16 +340,20 @@ impl From<DielectricBxdf> for Bxdf {
 /// A BxDF placed in the world by its shading frame; takes and returns world-space
 /// directions.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Bsdf {
+///
+/// It borrows its BxDF, so a path reads the BxDF where the material wrote it: moving it
+/// (128 bytes) into the `Bsdf` copied it with wide loads of the narrower stores that had
+/// just written it, which stall on store forwarding.
+pub struct Bsdf<'a> {
     frame: Frame,
-    bxdf: Bxdf,
+    bxdf: &'a Bxdf,
 }
 
-impl Bsdf {
+impl<'a> Bsdf<'a> {
     /// BSDF with shading normal `ns` and x axis along the shading tangent `dpdus`
     /// (which orients anisotropic roughness).
-    #[inline]
-    pub fn new(ns: Vec3, dpdus: Vec3, bxdf: Bxdf) -> Self {
+    #[inline(always)]
+    pub fn new(ns: Vec3, dpdus: Vec3, bxdf: &'a Bxdf) -> Self {
         // Only anisotropic lobes care where the tangent points; the others take the
         // cheaper frame around the normal alone.
         let frame = if bxdf.is_isotropic() {
@@ -361,7 +365,7 @@ impl Bsdf {
     }
 
     #[inline]
-    pub fn from_frame(frame: Frame, bxdf: Bxdf) -> Self {
+    pub fn from_frame(frame: Frame, bxdf: &'a Bxdf) -> Self {
         Self { frame, bxdf }
     }
 
@@ -371,13 +375,8 @@ impl Bsdf {
     }
 
     #[inline]
-    pub fn bxdf(&self) -> &Bxdf {
-        &self.bxdf
-    }
-
-    #[inline]
-    pub fn bxdf_mut(&mut self) -> &mut Bxdf {
-        &mut self.bxdf
+    pub fn bxdf(&self) -> &'a Bxdf {
+        self.bxdf
     }
 
     #[inline]
@@ -491,12 +490,6 @@ impl Bsdf {
         }
         self.bxdf.pdf(wo, self.render_to_local(wi_render), mode)
     }
-
-    /// Roughens near-specular lobes (pbrt-v4's path regularization).
-    #[inline]
-    pub fn regularize(&mut self) {
-        self.bxdf.regularize();
-    }
 }
 
 #[cfg(test)]
@@ -518,15 +511,12 @@ mod tests {
     #[test]
     fn bsdf_converts_through_the_frame() {
         let n = Vec3::new(0.3, -0.4, 0.866).normalize();
-        let bsdf = Bsdf::new(
-            n,
-            Vec3::X,
-            Bxdf::Conductor(ConductorBxdf::new(
-                TrowbridgeReitz::new(0.2, 0.5),
-                SampledSpectrum::splat(0.2),
-                SampledSpectrum::splat(3.0),
-            )),
-        );
+        let conductor = Bxdf::Conductor(ConductorBxdf::new(
+            TrowbridgeReitz::new(0.2, 0.5),
+            SampledSpectrum::splat(0.2),
+            SampledSpectrum::splat(3.0),
+        ));
+        let bsdf = Bsdf::new(n, Vec3::X, &conductor);
         let wo = (n + Vec3::new(0.2, 0.1, 0.0)).normalize();
         let mut any = false;
         for i in 0..64 {
@@ -546,7 +536,7 @@ mod tests {
         }
         assert!(any);
         // wo in the shading plane is degenerate.
-        let bsdf = Bsdf::from_frame(Frame::from_z(Vec3::Z), *bsdf.bxdf());
+        let bsdf = Bsdf::from_frame(Frame::from_z(Vec3::Z), bsdf.bxdf());
         let (t, n) = (Vec3::X, Vec3::Z);
         assert!(bsdf
             .sample_f(t, 0.5, Vec2::splat(0.5), TransportMode::Radiance)
