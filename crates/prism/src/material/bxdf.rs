@@ -473,12 +473,23 @@ impl<'a> Bsdf<'a> {
         if wo.z == 0.0 || self.bxdf.flags().is_empty() {
             return None;
         }
-        let mut bs = self.bxdf.sample_f(wo, uc, u, mode)?;
+        // Read in place and rebuilt field by field: moved out of the Option whole, the
+        // sample is copied with wide loads of the narrow stores that just wrote it,
+        // which stall on store forwarding.
+        let sample = self.bxdf.sample_f(wo, uc, u, mode);
+        let bs = sample.as_ref()?;
         if bs.f.is_zero() || bs.pdf == 0.0 || bs.wi.z == 0.0 {
             return None;
         }
         let cos = bs.wi.z.abs();
-        bs.wi = self.local_to_render(bs.wi);
+        let bs = BsdfSample {
+            f: bs.f,
+            wi: self.local_to_render(bs.wi),
+            pdf: bs.pdf,
+            flags: bs.flags,
+            eta: bs.eta,
+            pdf_is_proportional: bs.pdf_is_proportional,
+        };
         Some((bs, cos))
     }
 
