@@ -243,7 +243,7 @@ pub fn li(
             }
         }
 
-        let Some(si) = hit.map(|h| scene.interaction_at(&ray, &h)) else {
+        let Some(h) = hit else {
             for &i in &scene.infinite_lights {
                 let light = &scene.lights[i as usize];
                 let le = light.le(ray.d, lambda);
@@ -261,6 +261,10 @@ pub fn li(
             }
             break;
         };
+        // Built where it stays: wrapped in an Option and moved, the interaction is copied
+        // with wide loads of the narrow stores that just wrote it, which stall on store
+        // forwarding.
+        let si = &scene.interaction_at(&ray, &h);
 
         // Emission found by the path.
         if let Some(li) = si.area_light {
@@ -310,7 +314,7 @@ pub fn li(
 
         if flags.is_non_specular() {
             let scatter = Scatter::Surface {
-                si: &si,
+                si,
                 bsdf: &bsdf,
                 wo,
                 flags,
