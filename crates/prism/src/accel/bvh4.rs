@@ -184,30 +184,26 @@ impl Bvh4 {
         t_max: &mut f32,
         mut leaf: impl FnMut(u32, &mut f32) -> bool,
     ) {
-        with_stack(
-            self.stack_need + 2,
-            #[inline(always)]
-            |stack| {
-                let mut walk = Walk::new(o, d, stack);
-                while walk.step::<ANY>(&self.nodes, t_max, &mut leaf) {}
-            },
-        );
-    }
-}
-
-/// Runs `f` with a zeroed traversal stack of at least `need` entries. The stack is
-/// zeroed per ray, which costs as much as a few node tests on a small scene, so it is
-/// sized to the hierarchy (a closest-hit push writes three slots, whatever it keeps).
-#[inline(always)]
-fn with_stack(need: usize, f: impl FnOnce(&mut [(u32, f32)])) {
-    if need <= 16 {
-        f(&mut [(0, 0.0); 16]);
-    } else if need <= 40 {
-        f(&mut [(0, 0.0); 40]);
-    } else if need <= STACK {
-        f(&mut [(0, 0.0); STACK]);
-    } else {
-        f(&mut vec![(0, 0.0); need]);
+        // The stack is zeroed per ray, which costs as much as a few node tests on a small
+        // scene, so it is sized to the hierarchy (a closest-hit push writes three slots,
+        // whatever it keeps). The slice is chosen first, so the walk is compiled once.
+        let need = self.stack_need + 2;
+        let (mut s16, mut s40, mut s64, mut heap);
+        let stack: &mut [(u32, f32)] = if need <= 16 {
+            s16 = [(0, 0.0); 16];
+            &mut s16
+        } else if need <= 40 {
+            s40 = [(0, 0.0); 40];
+            &mut s40
+        } else if need <= STACK {
+            s64 = [(0, 0.0); STACK];
+            &mut s64
+        } else {
+            heap = vec![(0, 0.0); need];
+            &mut heap
+        };
+        let mut walk = Walk::new(o, d, stack);
+        while walk.step::<ANY>(&self.nodes, t_max, &mut leaf) {}
     }
 }
 

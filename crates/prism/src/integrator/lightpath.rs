@@ -71,7 +71,9 @@ pub fn trace(
     let mut depth = 0;
     while depth < scene.settings.max_depth && !beta.is_zero() {
         rays.camera_or_bounce += 1;
-        let Some(si) = scene.intersect(&ray, f32::INFINITY) else {
+        // Borrowed, not moved out of the Option (see path::li).
+        let hit = scene.intersect(&ray, f32::INFINITY);
+        let Some(si) = &hit else {
             break;
         };
         let ctx = MaterialEvalContext::new(si.hit.p, si.hit.n, si.hit.uv, si.wo);

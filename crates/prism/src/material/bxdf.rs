@@ -339,11 +339,11 @@ impl From<DielectricBxdf> for Bxdf {
 
 /// A BxDF placed in the world by its shading frame; takes and returns world-space
 /// directions.
-#[derive(Clone, Copy, Debug, PartialEq)]
 ///
-/// It borrows its BxDF, so a path reads the BxDF where the material wrote it: moving it
-/// (128 bytes) into the `Bsdf` copied it with wide loads of the narrower stores that had
-/// just written it, which stall on store forwarding.
+/// It borrows its BxDF, so a path reads the BxDF where the material wrote it: moving the
+/// `Bxdf` in would copy it with wide loads of the narrower stores that have just written
+/// it, which stall on store forwarding.
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Bsdf<'a> {
     frame: Frame,
     bxdf: &'a Bxdf,
@@ -417,16 +417,8 @@ impl<'a> Bsdf<'a> {
         u: Vec2,
         mode: TransportMode,
     ) -> Option<BsdfSample> {
-        let wo = self.render_to_local(wo_render);
-        if wo.z == 0.0 || self.bxdf.flags().is_empty() {
-            return None;
-        }
-        let mut bs = self.bxdf.sample_f(wo, uc, u, mode)?;
-        if bs.f.is_zero() || bs.pdf == 0.0 || bs.wi.z == 0.0 {
-            return None;
-        }
-        bs.wi = self.local_to_render(bs.wi);
-        Some(bs)
+        self.sample_f_with_local_wo(self.render_to_local(wo_render), uc, u, mode)
+            .map(|(bs, _)| bs)
     }
 
     /// World-space density of `sample_f` returning `wi`.
@@ -474,8 +466,8 @@ impl<'a> Bsdf<'a> {
             return None;
         }
         // Read in place and rebuilt field by field: moved out of the Option whole, the
-        // sample is copied with wide loads of the narrow stores that just wrote it,
-        // which stall on store forwarding.
+        // sample would be copied with wide loads of the narrow stores that have just
+        // written it, which stall on store forwarding.
         let sample = self.bxdf.sample_f(wo, uc, u, mode);
         let bs = sample.as_ref()?;
         if bs.f.is_zero() || bs.pdf == 0.0 || bs.wi.z == 0.0 {

@@ -368,7 +368,8 @@ impl Scene {
 }
 
 /// The surface a hit found in `accel` over `shapes` lands on, what it is made of, and its
-/// area light.
+/// area light. (`Scene::interaction` dispatches on the shape kind itself, so that each
+/// arm builds its interaction in place.)
 #[inline(always)]
 pub(crate) fn surface_of(
     shapes: &Shapes,
@@ -405,7 +406,7 @@ fn triangle_surface(
     (s, info, info.area_light.map(|l| l + tri))
 }
 
-/// [`surface_of`] for an analytic shape.
+/// [`surface_of`] for an analytic shape (rare, so out of line).
 #[inline(never)]
 fn analytic_surface(
     shapes: &Shapes,
