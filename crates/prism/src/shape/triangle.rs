@@ -236,9 +236,9 @@ impl WatertightRay {
 
 /// `v`'s coordinates along (kx, ky, kz), the cyclic rotation of the axes that ends in
 /// `kz`. A match rather than an index: indexing a vector by a run-time axis goes through
-/// memory, and reading back a vector just stored in parts stalls store forwarding (it
-/// was a sixth of the traversal's time, in the per-ray set-up). Within a traversal `kz`
-/// is fixed, so the branch is perfectly predicted.
+/// memory, and reading back a vector just stored in parts stalls store forwarding (in the
+/// per-ray set-up it held a sixth of the traversal's `perf` samples). In a traversal's
+/// triangle tests `kz` is fixed, so the branch is always predicted there.
 #[inline(always)]
 fn rotate(kz: usize, v: Vec3) -> (f32, f32, f32) {
     match kz {
