@@ -261,9 +261,9 @@ pub fn li(
             }
             break;
         };
-        // Built where it stays: wrapped in an Option and moved, the interaction is copied
-        // with wide loads of the narrow stores that just wrote it, which stall on store
-        // forwarding.
+        // Built where it stays: wrapped in an Option and moved, the interaction would be
+        // copied with wide loads of the narrow stores that have just written it, which
+        // stall on store forwarding.
         let si = &scene.interaction_at(&ray, &h);
 
         // Emission found by the path.
