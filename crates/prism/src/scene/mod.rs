@@ -345,7 +345,7 @@ impl Scene {
         // One construction per kind of shape, so the triangle's surface data goes from
         // registers to the result: merged with the analytic arm's first, it would land
         // in a temporary, and copying that with wide loads of the narrow stores that
-        // just wrote it stalls store forwarding (a fifth of this function's time).
+        // just wrote it stalls store forwarding (a fifth of this function's `perf` samples).
         match h.shape {
             ShapeRef::Triangle { mesh, tri } => {
                 let (hit, info, light) =

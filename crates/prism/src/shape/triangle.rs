@@ -177,7 +177,7 @@ impl WatertightRay {
         } else {
             2
         };
-        let (dx, dy, dz) = rotate(kz, d);
+        let (dx, dy, dz) = rotate(kz, d.to_array());
         Self {
             o,
             kz,
@@ -190,7 +190,7 @@ impl WatertightRay {
     /// Hit distance and barycentrics (b1, b2) if the ray hits the triangle in (0, t_max).
     #[inline(always)]
     pub fn intersect(&self, p0: Vec3, p1: Vec3, p2: Vec3, t_max: f32) -> Option<(f32, f32, f32)> {
-        let perm = |v: Vec3| rotate(self.kz, v);
+        let perm = |v: Vec3| rotate(self.kz, v.to_array());
         let (ax, ay, az) = perm(p0 - self.o);
         let (bx, by, bz) = perm(p1 - self.o);
         let (cx, cy, cz) = perm(p2 - self.o);
@@ -234,17 +234,18 @@ impl WatertightRay {
     }
 }
 
-/// `v`'s coordinates along (kx, ky, kz), the cyclic rotation of the axes that ends in
-/// `kz`. A match rather than an index: indexing a vector by a run-time axis goes through
+/// `v`'s entries along (kx, ky, kz), the cyclic rotation of the axes that ends in `kz`
+/// (of the axes themselves, `rotate(kz, [0, 1, 2])` is (kx, ky, kz)). A match rather
+/// than an index: indexing a vector by a run-time axis goes through
 /// memory, and reading back a vector just stored in parts stalls store forwarding (in the
 /// per-ray set-up it held a sixth of the traversal's `perf` samples). In a traversal's
 /// triangle tests `kz` is fixed, so the branch is always predicted there.
 #[inline(always)]
-fn rotate(kz: usize, v: Vec3) -> (f32, f32, f32) {
+fn rotate<T: Copy>(kz: usize, [x, y, z]: [T; 3]) -> (T, T, T) {
     match kz {
-        0 => (v.y, v.z, v.x),
-        1 => (v.z, v.x, v.y),
-        _ => (v.x, v.y, v.z),
+        0 => (y, z, x),
+        1 => (z, x, y),
+        _ => (x, y, z),
     }
 }
 
@@ -303,15 +304,11 @@ pub struct WatertightRayGroup {
 impl WatertightRayGroup {
     #[inline]
     pub fn new(ray: &WatertightRay) -> Self {
-        let (kx, ky) = match ray.kz {
-            0 => (1, 2),
-            1 => (2, 0),
-            _ => (0, 1),
-        };
-        let (ox, oy, oz) = rotate(ray.kz, ray.o);
+        let (kx, ky, kz) = rotate(ray.kz, [0, 1, 2]);
+        let (ox, oy, oz) = rotate(ray.kz, ray.o.to_array());
         Self {
             o: [F32x8::splat(ox), F32x8::splat(oy), F32x8::splat(oz)],
-            k: [kx, ky, ray.kz],
+            k: [kx, ky, kz],
             sx: F32x8::splat(ray.sx),
             sy: F32x8::splat(ray.sy),
             sz: F32x8::splat(ray.sz),
