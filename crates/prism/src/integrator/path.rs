@@ -33,29 +33,75 @@ pub fn li(
     sampler: &mut Sampler,
     rays: &mut RayCounter,
 ) -> SampledSpectrum {
-    let max_depth = scene.settings.max_depth;
-    let mut l = SampledSpectrum::ZERO;
-    let mut beta = SampledSpectrum::ONE;
-    let mut eta_scale = 1.0f32;
-    let mut depth = 0u32;
-    let mut ray = ray;
-    let mut prev = PrevVertex {
-        p: ray.o,
-        n: Vec3::ZERO,
-        pdf_bsdf: 1.0,
-        specular: true,
-    };
-    let mut any_non_specular = false;
-
+    let mut path = PathState::new(ray);
     loop {
         rays.camera_or_bounce += 1;
         // Borrowed where the query left it: moved out of the Option, the interaction
         // would be copied with wide loads of the narrower stores that just wrote it,
         // which stall on store forwarding.
-        let hit = scene.intersect(&ray, f32::INFINITY);
-        let Some(si) = &hit else {
-            l += beta * escaped_radiance(scene, ray.d, lambda, depth == 0 || prev.specular, &prev);
+        let hit = scene.intersect(&path.ray, f32::INFINITY);
+        if !path.bounce(scene, hit.as_ref(), lambda, sampler, rays) {
             break;
+        }
+    }
+    path.l
+}
+
+/// A path in flight: what one step of the path loop reads and updates.
+#[derive(Clone, Copy)]
+pub struct PathState {
+    /// The radiance gathered so far.
+    pub l: SampledSpectrum,
+    /// The throughput up to the next vertex.
+    pub beta: SampledSpectrum,
+    /// Product of eta^2 over the transmissions so far, which Russian roulette divides out.
+    eta_scale: f32,
+    /// Scattering events so far.
+    depth: u32,
+    /// The ray to the next vertex.
+    pub ray: Ray,
+    prev: PrevVertex,
+    any_non_specular: bool,
+}
+
+impl PathState {
+    /// A path that starts with camera ray `ray`.
+    #[inline(always)]
+    pub fn new(ray: Ray) -> Self {
+        Self {
+            l: SampledSpectrum::ZERO,
+            beta: SampledSpectrum::ONE,
+            eta_scale: 1.0,
+            depth: 0,
+            ray,
+            prev: PrevVertex {
+                p: ray.o,
+                n: Vec3::ZERO,
+                pdf_bsdf: 1.0,
+                specular: true,
+            },
+            any_non_specular: false,
+        }
+    }
+
+    /// One step of the path loop at `hit`, the closest hit of `self.ray`: adds the
+    /// emission found there and the light sampled from it, and sets the ray to the next
+    /// vertex. False when the path ends.
+    #[inline(always)]
+    pub fn bounce(
+        &mut self,
+        scene: &Scene,
+        hit: Option<&SurfaceInteraction>,
+        lambda: &mut SampledWavelengths,
+        sampler: &mut Sampler,
+        rays: &mut RayCounter,
+    ) -> bool {
+        let max_depth = scene.settings.max_depth;
+        let (ray, prev, depth) = (self.ray, &self.prev, self.depth);
+        let Some(si) = hit else {
+            self.l += self.beta
+                * escaped_radiance(scene, ray.d, lambda, depth == 0 || prev.specular, prev);
+            return false;
         };
 
         // Emission found by the path.
@@ -64,11 +110,11 @@ pub fn li(
             let le = light.area_radiance(si.hit.n, si.wo, lambda);
             if !le.is_zero() {
                 if depth == 0 || prev.specular {
-                    l += beta * le;
+                    self.l += self.beta * le;
                 } else {
                     let pdf_light = scene.light_sampler.pmf(li as usize)
                         * light.pdf_li(&scene.shapes, prev.p, prev.n, si.hit.p, si.hit.n, ray.time);
-                    l += beta * le * power_heuristic(1.0, prev.pdf_bsdf, 1.0, pdf_light);
+                    self.l += self.beta * le * power_heuristic(1.0, prev.pdf_bsdf, 1.0, pdf_light);
                 }
             }
         }
@@ -76,23 +122,23 @@ pub fn li(
         let ctx = MaterialEvalContext::new(si.hit.p, si.hit.n, si.hit.uv, si.wo);
         let material = scene.materials[si.material as usize].resolve(&ctx);
         if depth == max_depth && !matches!(material, Material::Interface) {
-            break;
+            return false;
         }
         let mut bxdf = material.bxdf_for_path(&ctx, lambda);
         let Some(bxdf) = &mut bxdf else {
             // An interface: continue straight through without counting a bounce. Light
             // sampling cannot see through it (shadow rays stop there), so emission found
             // beyond it takes the full weight, as after a specular bounce (pbrt-v4).
-            prev.specular = true;
-            ray = Ray {
+            self.prev.specular = true;
+            self.ray = Ray {
                 o: offset_ray_origin(si.hit.p, si.hit.n, ray.d),
                 d: ray.d,
                 time: ray.time,
             };
-            continue;
+            return true;
         };
-        depth += 1;
-        if scene.settings.regularize && any_non_specular {
+        self.depth += 1;
+        if scene.settings.regularize && self.any_non_specular {
             bxdf.regularize();
         }
         let bsdf = Bsdf::new(si.hit.ns, si.hit.dpdu, bxdf);
@@ -100,7 +146,8 @@ pub fn li(
         let wo = bsdf.render_to_local(si.wo);
 
         if flags.is_non_specular() {
-            l += beta * sample_ld(scene, si, &bsdf, wo, ray.time, flags, lambda, sampler, rays);
+            self.l +=
+                self.beta * sample_ld(scene, si, &bsdf, wo, ray.time, flags, lambda, sampler, rays);
         } else {
             // Keep the sample dimensions aligned whatever the material.
             sampler.get_1d();
@@ -111,44 +158,41 @@ pub fn li(
         let u = sampler.get_2d();
         let Some((bs, cos)) = bsdf.sample_f_with_local_wo(wo, uc, u, TransportMode::Radiance)
         else {
-            break;
+            return false;
         };
-        beta *= bs.f * (cos / bs.pdf);
+        self.beta *= bs.f * (cos / bs.pdf);
         let pdf_bsdf = if bs.pdf_is_proportional {
             bsdf.pdf_with_local_wo(wo, bs.wi, TransportMode::Radiance)
         } else {
             bs.pdf
         };
-        any_non_specular |= !bs.is_specular();
+        self.any_non_specular |= !bs.is_specular();
         if bs.is_transmission() {
-            eta_scale *= bs.eta * bs.eta;
+            self.eta_scale *= bs.eta * bs.eta;
         }
-        prev = PrevVertex {
+        self.prev = PrevVertex {
             p: si.hit.p,
             n: si.hit.ns,
             pdf_bsdf,
             specular: bs.is_specular(),
         };
-        ray = Ray {
+        self.ray = Ray {
             o: offset_ray_origin(si.hit.p, si.hit.n, bs.wi),
             d: bs.wi,
             time: ray.time,
         };
 
-        let rr_beta = (beta * eta_scale).max_component();
+        let rr_beta = (self.beta * self.eta_scale).max_component();
         let u_rr = sampler.get_1d();
-        if rr_beta < 1.0 && depth > 1 {
+        if rr_beta < 1.0 && self.depth > 1 {
             let q = (1.0 - rr_beta).max(0.0);
             if u_rr < q {
-                break;
+                return false;
             }
-            beta /= 1.0 - q;
+            self.beta /= 1.0 - q;
         }
-        if beta.is_zero() {
-            break;
-        }
+        !self.beta.is_zero()
     }
-    l
 }
 
 /// Radiance of the lights at infinity along an escaped ray, MIS-weighted against light
