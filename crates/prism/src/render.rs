@@ -3,8 +3,9 @@
 //! task, and every sample's random numbers depend only on (pixel, index, seed), so the
 //! image is bit-identical for any thread count.
 
-use crate::camera::CameraSample;
+use crate::camera::{CameraRay, CameraSample};
 use crate::film::{clamped_rgb, Film, Filter, FilterSampler, Pixel, SpectralBuckets};
+use crate::integrator::wavefront::{self, SampleResult};
 use crate::integrator::{lightpath, path, volpath, RayCounter};
 use crate::sampling::Sampler;
 use crate::scene::{IntegratorKind, Scene};
@@ -78,6 +79,8 @@ pub fn render(
             .max(0.0) as i64,
         origin: (bx, by),
     });
+    let wavefront = scene.settings.integrator == IntegratorKind::Path
+        && std::env::var_os("PRISM_WAVEFRONT").is_some();
     let tiles: Vec<(u32, u32)> = (0..h.div_ceil(TILE))
         .flat_map(|ty| (0..w.div_ceil(TILE)).map(move |tx| (tx, ty)))
         .collect();
@@ -156,48 +159,59 @@ pub fn render(
                     let mut sampler = Sampler::new(scene.settings.sampler, spp, opts.seed);
                     let mut counter = RayCounter::default();
                     let mut bad = 0u64;
-                    let mut k = 0;
-                    for y in y0..y1 {
-                        for x in x0..x1 {
-                            let pixel = &mut px[k];
-                            let bk = k * nb..(k + 1) * nb;
-                            k += 1;
-                            for s in first..first + count {
-                                let (x, y) = (x + bx, y + by);
-                                let (l, lambda, weight) = camera_sample(
-                                    scene,
-                                    &filter,
-                                    (x, y),
-                                    s,
-                                    &mut sampler,
-                                    &mut counter,
+                    let max_c = scene.settings.max_component;
+                    // Adds a camera sample's result to tile pixel `k`.
+                    let mut add = |k: usize, (l, lambda, weight): SampleResult| {
+                        let pixel = &mut px[k];
+                        let bk = k * nb..(k + 1) * nb;
+                        if l.is_finite() {
+                            pixel.add(l, &lambda, weight, max_c);
+                            if let Some(sp) = &spectral {
+                                SpectralBuckets::add(
+                                    sp,
+                                    &mut buckets.sums[bk.clone()],
+                                    &mut buckets.weights[bk],
+                                    l,
+                                    &lambda,
+                                    weight,
+                                    max_c,
                                 );
-                                let max_c = scene.settings.max_component;
-                                if l.is_finite() {
-                                    pixel.add(l, &lambda, weight, max_c);
-                                    if let Some(sp) = &spectral {
-                                        SpectralBuckets::add(
-                                            sp,
-                                            &mut buckets.sums[bk.clone()],
-                                            &mut buckets.weights[bk.clone()],
-                                            l,
-                                            &lambda,
-                                            weight,
-                                            max_c,
-                                        );
-                                    }
-                                } else {
-                                    bad += 1;
-                                    pixel.add_dropped(weight);
-                                    if let Some(sp) = &spectral {
-                                        SpectralBuckets::add_dropped(
-                                            sp,
-                                            &mut buckets.weights[bk.clone()],
-                                            &lambda,
-                                            weight,
-                                        );
-                                    }
-                                }
+                            }
+                        } else {
+                            bad += 1;
+                            pixel.add_dropped(weight);
+                            if let Some(sp) = &spectral {
+                                SpectralBuckets::add_dropped(
+                                    sp,
+                                    &mut buckets.weights[bk],
+                                    &lambda,
+                                    weight,
+                                );
+                            }
+                        }
+                    };
+                    let pixels = (y0..y1).flat_map(|y| (x0..x1).map(move |x| (x + bx, y + by)));
+                    if wavefront {
+                        let jobs: Vec<((u32, u32), u32)> = pixels
+                            .flat_map(|p| (first..first + count).map(move |s| (p, s)))
+                            .collect();
+                        let results = wavefront::render_samples(
+                            scene,
+                            &filter,
+                            &sampler,
+                            &jobs,
+                            &mut counter,
+                        );
+                        for (j, r) in results.into_iter().enumerate() {
+                            add(j / count as usize, r);
+                        }
+                    } else {
+                        for (k, p) in pixels.enumerate() {
+                            for s in first..first + count {
+                                add(
+                                    k,
+                                    camera_sample(scene, &filter, p, s, &mut sampler, &mut counter),
+                                );
                             }
                         }
                     }
@@ -293,11 +307,24 @@ fn camera_sample(
     sampler: &mut Sampler,
     counter: &mut RayCounter,
 ) -> (SampledSpectrum, SampledWavelengths, f32) {
-    sampler.start_pixel_sample((x, y), s);
-    let (offset, weight) = filter.sample(sampler.get_pixel_2d());
-    let p_film = Vec2::new(x as f32 + 0.5, y as f32 + 0.5) + offset;
+    let (p_film, weight) = film_sample(filter, (x, y), s, sampler);
     let (l, lambda) = trace(scene, p_film, sampler, counter);
     (l, lambda, weight)
+}
+
+/// Starts sample `s` of pixel `(x, y)` (full-image coordinates) in `sampler` and draws
+/// its film position by pbrt-v4's filter importance sampling: the position and the
+/// filter weight.
+#[inline(always)]
+pub(crate) fn film_sample(
+    filter: &FilterSampler,
+    (x, y): (u32, u32),
+    s: u32,
+    sampler: &mut Sampler,
+) -> (Vec2, f32) {
+    sampler.start_pixel_sample((x, y), s);
+    let (offset, weight) = filter.sample(sampler.get_pixel_2d());
+    (Vec2::new(x as f32 + 0.5, y as f32 + 0.5) + offset, weight)
 }
 
 /// The radiance a camera ray through film position `p_film` brings, at the sample's
@@ -309,20 +336,9 @@ fn trace(
     sampler: &mut Sampler,
     counter: &mut RayCounter,
 ) -> (SampledSpectrum, SampledWavelengths) {
-    let time = sampler.get_1d();
-    let p_lens = sampler.get_2d();
-    let u_lambda = sampler.get_1d();
-    let mut lambda = match &scene.settings.spectral {
-        Some(sp) => sp.sample_wavelengths(u_lambda),
-        None => SampledWavelengths::sample_visible(u_lambda),
-    };
-    let cs = CameraSample {
-        p_film,
-        p_lens,
-        time,
-    };
+    let (c, mut lambda) = camera_ray(scene, p_film, sampler);
     // A ray the lens blocks is a sample of zero.
-    let l = match scene.camera.sample_ray(&cs, &mut lambda) {
+    let l = match c {
         Some(c) => {
             // Direct calls, so path::li stays inlinable.
             let l = match scene.settings.integrator {
@@ -335,6 +351,30 @@ fn trace(
         None => SampledSpectrum::splat(0.0),
     };
     (l, lambda)
+}
+
+/// The camera ray through film position `p_film` (`None` where the lens blocks it) and
+/// the sample's wavelengths, drawn from the sampler's dimensions after the film position.
+#[inline(always)]
+pub(crate) fn camera_ray(
+    scene: &Scene,
+    p_film: Vec2,
+    sampler: &mut Sampler,
+) -> (Option<CameraRay>, SampledWavelengths) {
+    let time = sampler.get_1d();
+    let p_lens = sampler.get_2d();
+    let u_lambda = sampler.get_1d();
+    let mut lambda = match &scene.settings.spectral {
+        Some(sp) => sp.sample_wavelengths(u_lambda),
+        None => SampledWavelengths::sample_visible(u_lambda),
+    };
+    let cs = CameraSample {
+        p_film,
+        p_lens,
+        time,
+    };
+    let c = scene.camera.sample_ray(&cs, &mut lambda);
+    (c, lambda)
 }
 
 /// Light tracing splats anywhere on the film, so the pixel samples (each starts one

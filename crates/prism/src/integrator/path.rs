@@ -5,7 +5,7 @@
 use super::RayCounter;
 use crate::geometry::ray::offset_ray_origin;
 use crate::geometry::Ray;
-use crate::material::{Bsdf, BxdfFlags, Material, MaterialEvalContext, TransportMode};
+use crate::material::{Bsdf, Bxdf, BxdfFlags, Material, MaterialEvalContext, TransportMode};
 use crate::sampling::warp::power_heuristic;
 use crate::sampling::Sampler;
 use crate::scene::{Scene, SurfaceInteraction};
@@ -96,15 +96,34 @@ impl PathState {
         sampler: &mut Sampler,
         rays: &mut RayCounter,
     ) -> bool {
-        let max_depth = scene.settings.max_depth;
-        let (ray, prev, depth) = (self.ray, &self.prev, self.depth);
         let Some(si) = hit else {
-            self.l += self.beta
-                * escaped_radiance(scene, ray.d, lambda, depth == 0 || prev.specular, prev);
+            self.escape(scene, lambda);
             return false;
         };
+        match self.surface(scene, si, lambda) {
+            Ok(bxdf) => self.scatter(scene, si, &bxdf, lambda, sampler, rays),
+            Err(go_on) => go_on,
+        }
+    }
 
-        // Emission found by the path.
+    /// The path's ray left the scene: adds the lights at infinity.
+    #[inline(always)]
+    pub fn escape(&mut self, scene: &Scene, lambda: &SampledWavelengths) {
+        let full_weight = self.depth == 0 || self.prev.specular;
+        self.l += self.beta * escaped_radiance(scene, self.ray.d, lambda, full_weight, &self.prev);
+    }
+
+    /// The first part of a step at surface `si`: adds the emission found there and
+    /// makes the BxDF that scatters the path (counting the bounce), or returns whether
+    /// the path goes on without one (`Err(true)`: it crossed an interface).
+    #[inline(always)]
+    pub fn surface(
+        &mut self,
+        scene: &Scene,
+        si: &SurfaceInteraction,
+        lambda: &mut SampledWavelengths,
+    ) -> Result<Bxdf, bool> {
+        let (ray, prev, depth) = (self.ray, &self.prev, self.depth);
         if let Some(li) = si.area_light {
             let light = &scene.lights[li as usize];
             let le = light.area_radiance(si.hit.n, si.wo, lambda);
@@ -121,11 +140,10 @@ impl PathState {
 
         let ctx = MaterialEvalContext::new(si.hit.p, si.hit.n, si.hit.uv, si.wo);
         let material = scene.materials[si.material as usize].resolve(&ctx);
-        if depth == max_depth && !matches!(material, Material::Interface) {
-            return false;
+        if depth == scene.settings.max_depth && !matches!(material, Material::Interface) {
+            return Err(false);
         }
-        let mut bxdf = material.bxdf_for_path(&ctx, lambda);
-        let Some(bxdf) = &mut bxdf else {
+        let Some(mut bxdf) = material.bxdf_for_path(&ctx, lambda) else {
             // An interface: continue straight through without counting a bounce. Light
             // sampling cannot see through it (shadow rays stop there), so emission found
             // beyond it takes the full weight, as after a specular bounce (pbrt-v4).
@@ -135,19 +153,35 @@ impl PathState {
                 d: ray.d,
                 time: ray.time,
             };
-            return true;
+            return Err(true);
         };
         self.depth += 1;
         if scene.settings.regularize && self.any_non_specular {
             bxdf.regularize();
         }
+        Ok(bxdf)
+    }
+
+    /// The rest of a step at `si`, scattered by `bxdf`: samples a light and the BSDF and
+    /// sets the ray to the next vertex. False when the path ends.
+    #[inline(always)]
+    pub fn scatter(
+        &mut self,
+        scene: &Scene,
+        si: &SurfaceInteraction,
+        bxdf: &Bxdf,
+        lambda: &SampledWavelengths,
+        sampler: &mut Sampler,
+        rays: &mut RayCounter,
+    ) -> bool {
+        let time = self.ray.time;
         let bsdf = Bsdf::new(si.hit.ns, si.hit.dpdu, bxdf);
         let flags = bsdf.flags();
         let wo = bsdf.render_to_local(si.wo);
 
         if flags.is_non_specular() {
             self.l +=
-                self.beta * sample_ld(scene, si, &bsdf, wo, ray.time, flags, lambda, sampler, rays);
+                self.beta * sample_ld(scene, si, &bsdf, wo, time, flags, lambda, sampler, rays);
         } else {
             // Keep the sample dimensions aligned whatever the material.
             sampler.get_1d();
@@ -179,9 +213,14 @@ impl PathState {
         self.ray = Ray {
             o: offset_ray_origin(si.hit.p, si.hit.n, bs.wi),
             d: bs.wi,
-            time: ray.time,
+            time,
         };
+        self.roulette(sampler)
+    }
 
+    /// Russian roulette on the throughput after a bounce; false when the path ends.
+    #[inline(always)]
+    fn roulette(&mut self, sampler: &mut Sampler) -> bool {
         let rr_beta = (self.beta * self.eta_scale).max_component();
         let u_rr = sampler.get_1d();
         if rr_beta < 1.0 && self.depth > 1 {
@@ -198,7 +237,7 @@ impl PathState {
 /// Radiance of the lights at infinity along an escaped ray, MIS-weighted against light
 /// sampling at the previous vertex as for area lights (full weight when light sampling
 /// could not have found it).
-#[inline]
+#[inline(always)]
 fn escaped_radiance(
     scene: &Scene,
     d: Vec3,
@@ -225,7 +264,7 @@ fn escaped_radiance(
 
 /// Direct lighting at a surface vertex by light sampling, MIS-weighted against BSDF
 /// sampling.
-#[inline]
+#[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn sample_ld(
     scene: &Scene,
