@@ -4,7 +4,9 @@
 //! image is bit-identical for any thread count.
 
 use crate::camera::{CameraRay, CameraSample};
-use crate::film::{clamped_rgb, Film, Filter, FilterSampler, Pixel, SpectralBuckets};
+use crate::film::{
+    clamped_rgb, Film, Filter, FilterSampler, Pixel, SpectralBuckets, SpectralFilmSettings,
+};
 use crate::integrator::wavefront::{self, SampleResult};
 use crate::integrator::{lightpath, path, volpath, RayCounter};
 use crate::sampling::Sampler;
@@ -158,41 +160,17 @@ pub fn render(
                     }
                     let mut sampler = Sampler::new(scene.settings.sampler, spp, opts.seed);
                     let mut counter = RayCounter::default();
-                    let mut bad = 0u64;
-                    let max_c = scene.settings.max_component;
-                    // Adds a camera sample's result to tile pixel `k`.
-                    let mut add = |k: usize, (l, lambda, weight): SampleResult| {
-                        let pixel = &mut px[k];
-                        let bk = k * nb..(k + 1) * nb;
-                        if l.is_finite() {
-                            pixel.add(l, &lambda, weight, max_c);
-                            if let Some(sp) = &spectral {
-                                SpectralBuckets::add(
-                                    sp,
-                                    &mut buckets.sums[bk.clone()],
-                                    &mut buckets.weights[bk],
-                                    l,
-                                    &lambda,
-                                    weight,
-                                    max_c,
-                                );
-                            }
-                        } else {
-                            bad += 1;
-                            pixel.add_dropped(weight);
-                            if let Some(sp) = &spectral {
-                                SpectralBuckets::add_dropped(
-                                    sp,
-                                    &mut buckets.weights[bk],
-                                    &lambda,
-                                    weight,
-                                );
-                            }
-                        }
+                    let mut tile = TileFilm {
+                        px: &mut px,
+                        buckets: &mut buckets,
+                        nb,
+                        spectral: spectral.as_ref(),
+                        max_c: scene.settings.max_component,
+                        bad: 0,
                     };
-                    let pixels = (y0..y1).flat_map(|y| (x0..x1).map(move |x| (x + bx, y + by)));
                     if wavefront {
-                        let jobs: Vec<((u32, u32), u32)> = pixels
+                        let jobs: Vec<((u32, u32), u32)> = (y0..y1)
+                            .flat_map(|y| (x0..x1).map(move |x| (x + bx, y + by)))
                             .flat_map(|p| (first..first + count).map(move |s| (p, s)))
                             .collect();
                         let results = wavefront::render_samples(
@@ -203,18 +181,29 @@ pub fn render(
                             &mut counter,
                         );
                         for (j, r) in results.into_iter().enumerate() {
-                            add(j / count as usize, r);
+                            tile.add(j / count as usize, r);
                         }
                     } else {
-                        for (k, p) in pixels.enumerate() {
-                            for s in first..first + count {
-                                add(
-                                    k,
-                                    camera_sample(scene, &filter, p, s, &mut sampler, &mut counter),
-                                );
+                        let mut k = 0;
+                        for y in y0..y1 {
+                            for x in x0..x1 {
+                                for s in first..first + count {
+                                    let (x, y) = (x + bx, y + by);
+                                    let r = camera_sample(
+                                        scene,
+                                        &filter,
+                                        (x, y),
+                                        s,
+                                        &mut sampler,
+                                        &mut counter,
+                                    );
+                                    tile.add(k, r);
+                                }
+                                k += 1;
                             }
                         }
                     }
+                    let bad = tile.bad;
                     non_finite.fetch_add(bad, Ordering::Relaxed);
                     rays.lock().expect("ray counter").add(&counter);
                     let n = done.fetch_add(px.len() as u64 * count as u64, Ordering::Relaxed)
@@ -260,6 +249,47 @@ pub fn render(
     stats.non_finite = non_finite.into_inner();
     stats.seconds = start.elapsed().as_secs_f64();
     (film, stats)
+}
+
+/// A tile's pixels (and spectral buckets) while its samples are added.
+struct TileFilm<'a> {
+    px: &'a mut [Pixel],
+    buckets: &'a mut Buckets,
+    /// Spectral buckets per pixel.
+    nb: usize,
+    spectral: Option<&'a SpectralFilmSettings>,
+    max_c: f32,
+    /// Non-finite samples dropped.
+    bad: u64,
+}
+
+impl TileFilm<'_> {
+    /// Adds a camera sample's result to tile pixel `k`.
+    #[inline(always)]
+    fn add(&mut self, k: usize, (l, lambda, weight): SampleResult) {
+        let pixel = &mut self.px[k];
+        let bk = k * self.nb..(k + 1) * self.nb;
+        if l.is_finite() {
+            pixel.add(l, &lambda, weight, self.max_c);
+            if let Some(sp) = self.spectral {
+                SpectralBuckets::add(
+                    sp,
+                    &mut self.buckets.sums[bk.clone()],
+                    &mut self.buckets.weights[bk],
+                    l,
+                    &lambda,
+                    weight,
+                    self.max_c,
+                );
+            }
+        } else {
+            self.bad += 1;
+            pixel.add_dropped(weight);
+            if let Some(sp) = self.spectral {
+                SpectralBuckets::add_dropped(sp, &mut self.buckets.weights[bk], &lambda, weight);
+            }
+        }
+    }
 }
 
 /// Passes of growing size over the sample indices 0..spp (1, 2, 4, 8, 16, then 16 at a

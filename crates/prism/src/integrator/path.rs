@@ -6,7 +6,7 @@ use super::RayCounter;
 use crate::geometry::ray::offset_ray_origin;
 use crate::geometry::Ray;
 use crate::material::{Bsdf, Bxdf, BxdfFlags, Material, MaterialEvalContext, TransportMode};
-use crate::sampling::warp::power_heuristic;
+pub(super) use crate::sampling::warp::power_heuristic;
 use crate::sampling::Sampler;
 use crate::scene::{Scene, SurfaceInteraction};
 use crate::spectrum::{SampledSpectrum, SampledWavelengths};
@@ -15,13 +15,13 @@ use glam::Vec3;
 /// Where the previous scattering happened, for the MIS weight of emission found by
 /// BSDF sampling.
 #[derive(Clone, Copy)]
-struct PrevVertex {
-    p: Vec3,
+pub(super) struct PrevVertex {
+    pub(super) p: Vec3,
     /// Shading normal there, which light sampling from it followed.
-    n: Vec3,
+    pub(super) n: Vec3,
     /// BSDF-sampling density of the direction that led here.
-    pdf_bsdf: f32,
-    specular: bool,
+    pub(super) pdf_bsdf: f32,
+    pub(super) specular: bool,
 }
 
 /// Radiance arriving along `ray` at the camera; a dispersive specular interface may
@@ -60,8 +60,8 @@ pub struct PathState {
     depth: u32,
     /// The ray to the next vertex.
     pub ray: Ray,
-    prev: PrevVertex,
-    any_non_specular: bool,
+    pub(super) prev: PrevVertex,
+    pub(super) any_non_specular: bool,
 }
 
 impl PathState {
@@ -100,10 +100,19 @@ impl PathState {
             self.escape(scene, lambda);
             return false;
         };
-        match self.surface(scene, si, lambda) {
-            Ok(bxdf) => self.scatter(scene, si, &bxdf, lambda, sampler, rays),
-            Err(go_on) => go_on,
-        }
+        let ctx = MaterialEvalContext::new(si.hit.p, si.hit.n, si.hit.uv, si.wo);
+        let Some(material) = self.material(scene, si, &ctx, lambda) else {
+            return false;
+        };
+        // Made where it stays and borrowed: moved, the BxDF would be copied with wide
+        // loads of the narrower stores that wrote it, which stall on store forwarding.
+        let mut bxdf = material.bxdf_for_path(&ctx, lambda);
+        let Some(bxdf) = &mut bxdf else {
+            self.cross_interface(si);
+            return true;
+        };
+        self.count_bounce(scene, bxdf);
+        self.scatter(scene, si, bxdf, lambda, sampler, rays)
     }
 
     /// The path's ray left the scene: adds the lights at infinity.
@@ -113,16 +122,19 @@ impl PathState {
         self.l += self.beta * escaped_radiance(scene, self.ray.d, lambda, full_weight, &self.prev);
     }
 
-    /// The first part of a step at surface `si`: adds the emission found there and
-    /// makes the BxDF that scatters the path (counting the bounce), or returns whether
-    /// the path goes on without one (`Err(true)`: it crossed an interface).
+    /// The first part of a step at surface `si` (whose material context is `ctx`): adds
+    /// the emission found there and returns the material that scatters the path, `None`
+    /// where the path ends (at the maximum depth). The caller makes the BxDF
+    /// (`Material::bxdf_for_path`); `None` there is an interface ([`Self::cross_interface`]),
+    /// anything else counts a bounce ([`Self::count_bounce`]).
     #[inline(always)]
-    pub fn surface(
+    pub fn material<'s>(
         &mut self,
-        scene: &Scene,
+        scene: &'s Scene,
         si: &SurfaceInteraction,
-        lambda: &mut SampledWavelengths,
-    ) -> Result<Bxdf, bool> {
+        ctx: &MaterialEvalContext,
+        lambda: &SampledWavelengths,
+    ) -> Option<&'s Material> {
         let (ray, prev, depth) = (self.ray, &self.prev, self.depth);
         if let Some(li) = si.area_light {
             let light = &scene.lights[li as usize];
@@ -137,29 +149,35 @@ impl PathState {
                 }
             }
         }
-
-        let ctx = MaterialEvalContext::new(si.hit.p, si.hit.n, si.hit.uv, si.wo);
-        let material = scene.materials[si.material as usize].resolve(&ctx);
+        let material = scene.materials[si.material as usize].resolve(ctx);
         if depth == scene.settings.max_depth && !matches!(material, Material::Interface) {
-            return Err(false);
+            return None;
         }
-        let Some(mut bxdf) = material.bxdf_for_path(&ctx, lambda) else {
-            // An interface: continue straight through without counting a bounce. Light
-            // sampling cannot see through it (shadow rays stop there), so emission found
-            // beyond it takes the full weight, as after a specular bounce (pbrt-v4).
-            self.prev.specular = true;
-            self.ray = Ray {
-                o: offset_ray_origin(si.hit.p, si.hit.n, ray.d),
-                d: ray.d,
-                time: ray.time,
-            };
-            return Err(true);
+        Some(material)
+    }
+
+    /// An interface at `si`: the path continues straight through without counting a
+    /// bounce. Light sampling cannot see through it (shadow rays stop there), so
+    /// emission found beyond it takes the full weight, as after a specular bounce
+    /// (pbrt-v4).
+    #[inline(always)]
+    pub fn cross_interface(&mut self, si: &SurfaceInteraction) {
+        self.prev.specular = true;
+        let ray = self.ray;
+        self.ray = Ray {
+            o: offset_ray_origin(si.hit.p, si.hit.n, ray.d),
+            d: ray.d,
+            time: ray.time,
         };
+    }
+
+    /// Counts the bounce that `bxdf` scatters, regularizing it if the scene asks.
+    #[inline(always)]
+    pub fn count_bounce(&mut self, scene: &Scene, bxdf: &mut Bxdf) {
         self.depth += 1;
         if scene.settings.regularize && self.any_non_specular {
             bxdf.regularize();
         }
-        Ok(bxdf)
     }
 
     /// The rest of a step at `si`, scattered by `bxdf`: samples a light and the BSDF and
@@ -215,14 +233,14 @@ impl PathState {
             d: bs.wi,
             time,
         };
-        self.roulette(sampler)
+        self.roulette(sampler.get_1d())
     }
 
-    /// Russian roulette on the throughput after a bounce; false when the path ends.
+    /// Russian roulette on the throughput after a bounce, with uniform sample `u_rr`;
+    /// false when the path ends.
     #[inline(always)]
-    fn roulette(&mut self, sampler: &mut Sampler) -> bool {
+    pub(super) fn roulette(&mut self, u_rr: f32) -> bool {
         let rr_beta = (self.beta * self.eta_scale).max_component();
-        let u_rr = sampler.get_1d();
         if rr_beta < 1.0 && self.depth > 1 {
             let q = (1.0 - rr_beta).max(0.0);
             if u_rr < q {

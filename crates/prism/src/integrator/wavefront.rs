@@ -9,15 +9,14 @@
 //! bit-identical to it.
 
 use super::path::PathState;
+use super::wide_diffuse::{scatter_diffuse, DiffuseLane, LANES};
 use super::RayCounter;
 use crate::film::FilterSampler;
+use crate::material::{Bxdf, MaterialEvalContext};
 use crate::render::{camera_ray, film_sample};
 use crate::sampling::Sampler;
 use crate::scene::Scene;
 use crate::spectrum::{SampledSpectrum, SampledWavelengths};
-
-/// Paths in flight per batch.
-pub const LANES: usize = 8;
 
 /// One camera sample's result: radiance, wavelengths and filter weight.
 pub type SampleResult = (SampledSpectrum, SampledWavelengths, f32);
@@ -83,20 +82,69 @@ pub fn render_samples(
         if lanes.iter().all(Option::is_none) {
             break;
         }
-        for slot in lanes.iter_mut() {
+        // Each path's closest hit and the first part of its step; the lanes at diffuse
+        // vertices finish the step together, the others each on their own. The
+        // interaction is borrowed where the query left it (a copy would stall on store
+        // forwarding, see path::li).
+        let mut vertex = [[glam::Vec3::ZERO; 4]; LANES];
+        let mut albedo: [Option<SampledSpectrum>; LANES] = [None; LANES];
+        let mut done = 0u32;
+        for (i, slot) in lanes.iter_mut().enumerate() {
             let Some(lane) = slot else { continue };
             counter.camera_or_bounce += 1;
             let hit = scene.intersect(&lane.path.ray, f32::INFINITY);
-            let go_on = lane.path.bounce(
-                scene,
-                hit.as_ref(),
-                &mut lane.lambda,
-                &mut lane.sampler,
-                counter,
-            );
-            if !go_on {
+            let Some(si) = &hit else {
+                lane.path.escape(scene, &lane.lambda);
+                done |= 1 << i;
+                continue;
+            };
+            let ctx = MaterialEvalContext::new(si.hit.p, si.hit.n, si.hit.uv, si.wo);
+            let Some(material) = lane.path.material(scene, si, &ctx, &lane.lambda) else {
+                done |= 1 << i;
+                continue;
+            };
+            let mut bxdf = material.bxdf_for_path(&ctx, &mut lane.lambda);
+            let Some(b) = &mut bxdf else {
+                lane.path.cross_interface(si);
+                continue;
+            };
+            lane.path.count_bounce(scene, b);
+            match &bxdf {
+                Some(Bxdf::Diffuse(d)) if !d.r.is_zero() => {
+                    albedo[i] = Some(d.r);
+                    vertex[i] = DiffuseLane::vertex_of(si);
+                }
+                Some(bxdf) => {
+                    let (path, sampler) = (&mut lane.path, &mut lane.sampler);
+                    if !path.scatter(scene, si, bxdf, &lane.lambda, sampler, counter) {
+                        done |= 1 << i;
+                    }
+                }
+                None => done |= 1 << i,
+            }
+        }
+        let mut diffuse: [Option<DiffuseLane>; LANES] = Default::default();
+        for (i, (d, slot)) in diffuse.iter_mut().zip(lanes.iter_mut()).enumerate() {
+            if let (Some(lane), Some(r)) = (slot, albedo[i]) {
+                *d = Some(DiffuseLane {
+                    path: &mut lane.path,
+                    vertex: vertex[i],
+                    r,
+                    lambda: &lane.lambda,
+                    sampler: &mut lane.sampler,
+                });
+            }
+        }
+        let go_on = scatter_diffuse(scene, &mut diffuse, counter);
+        let used = albedo
+            .iter()
+            .enumerate()
+            .fold(0u32, |m, (i, a)| m | (a.is_some() as u32) << i);
+        done |= used & !go_on;
+        for (i, slot) in lanes.iter_mut().enumerate() {
+            if done & (1 << i) != 0 {
+                let lane = slot.take().expect("a finished lane was in flight");
                 out[lane.job] = (lane.path.l * lane.scale, lane.lambda, lane.weight);
-                *slot = None;
             }
         }
     }
