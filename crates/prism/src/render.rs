@@ -3,11 +3,8 @@
 //! task, and every sample's random numbers depend only on (pixel, index, seed), so the
 //! image is bit-identical for any thread count.
 
-use crate::camera::{CameraRay, CameraSample};
-use crate::film::{
-    clamped_rgb, Film, Filter, FilterSampler, Pixel, SpectralBuckets, SpectralFilmSettings,
-};
-use crate::integrator::wavefront::{self, SampleResult};
+use crate::camera::CameraSample;
+use crate::film::{clamped_rgb, Film, Filter, FilterSampler, Pixel, SpectralBuckets};
 use crate::integrator::{lightpath, path, volpath, RayCounter};
 use crate::sampling::Sampler;
 use crate::scene::{IntegratorKind, Scene};
@@ -81,8 +78,6 @@ pub fn render(
             .max(0.0) as i64,
         origin: (bx, by),
     });
-    let wavefront = scene.settings.integrator == IntegratorKind::Path
-        && std::env::var_os("PRISM_WAVEFRONT").is_some();
     let tiles: Vec<(u32, u32)> = (0..h.div_ceil(TILE))
         .flat_map(|ty| (0..w.div_ceil(TILE)).map(move |tx| (tx, ty)))
         .collect();
@@ -160,50 +155,52 @@ pub fn render(
                     }
                     let mut sampler = Sampler::new(scene.settings.sampler, spp, opts.seed);
                     let mut counter = RayCounter::default();
-                    let mut tile = TileFilm {
-                        px: &mut px,
-                        buckets: &mut buckets,
-                        nb,
-                        spectral: spectral.as_ref(),
-                        max_c: scene.settings.max_component,
-                        bad: 0,
-                    };
-                    if wavefront {
-                        let jobs: Vec<((u32, u32), u32)> = (y0..y1)
-                            .flat_map(|y| (x0..x1).map(move |x| (x + bx, y + by)))
-                            .flat_map(|p| (first..first + count).map(move |s| (p, s)))
-                            .collect();
-                        let results = wavefront::render_samples(
-                            scene,
-                            &filter,
-                            &sampler,
-                            &jobs,
-                            &mut counter,
-                        );
-                        for (j, r) in results.into_iter().enumerate() {
-                            tile.add(j / count as usize, r);
-                        }
-                    } else {
-                        let mut k = 0;
-                        for y in y0..y1 {
-                            for x in x0..x1 {
-                                for s in first..first + count {
-                                    let (x, y) = (x + bx, y + by);
-                                    let r = camera_sample(
-                                        scene,
-                                        &filter,
-                                        (x, y),
-                                        s,
-                                        &mut sampler,
-                                        &mut counter,
-                                    );
-                                    tile.add(k, r);
+                    let mut bad = 0u64;
+                    let mut k = 0;
+                    for y in y0..y1 {
+                        for x in x0..x1 {
+                            let pixel = &mut px[k];
+                            let bk = k * nb..(k + 1) * nb;
+                            k += 1;
+                            for s in first..first + count {
+                                let (x, y) = (x + bx, y + by);
+                                let (l, lambda, weight) = camera_sample(
+                                    scene,
+                                    &filter,
+                                    (x, y),
+                                    s,
+                                    &mut sampler,
+                                    &mut counter,
+                                );
+                                let max_c = scene.settings.max_component;
+                                if l.is_finite() {
+                                    pixel.add(l, &lambda, weight, max_c);
+                                    if let Some(sp) = &spectral {
+                                        SpectralBuckets::add(
+                                            sp,
+                                            &mut buckets.sums[bk.clone()],
+                                            &mut buckets.weights[bk.clone()],
+                                            l,
+                                            &lambda,
+                                            weight,
+                                            max_c,
+                                        );
+                                    }
+                                } else {
+                                    bad += 1;
+                                    pixel.add_dropped(weight);
+                                    if let Some(sp) = &spectral {
+                                        SpectralBuckets::add_dropped(
+                                            sp,
+                                            &mut buckets.weights[bk.clone()],
+                                            &lambda,
+                                            weight,
+                                        );
+                                    }
                                 }
-                                k += 1;
                             }
                         }
                     }
-                    let bad = tile.bad;
                     non_finite.fetch_add(bad, Ordering::Relaxed);
                     rays.lock().expect("ray counter").add(&counter);
                     let n = done.fetch_add(px.len() as u64 * count as u64, Ordering::Relaxed)
@@ -251,47 +248,6 @@ pub fn render(
     (film, stats)
 }
 
-/// A tile's pixels (and spectral buckets) while its samples are added.
-struct TileFilm<'a> {
-    px: &'a mut [Pixel],
-    buckets: &'a mut Buckets,
-    /// Spectral buckets per pixel.
-    nb: usize,
-    spectral: Option<&'a SpectralFilmSettings>,
-    max_c: f32,
-    /// Non-finite samples dropped.
-    bad: u64,
-}
-
-impl TileFilm<'_> {
-    /// Adds a camera sample's result to tile pixel `k`.
-    #[inline(always)]
-    fn add(&mut self, k: usize, (l, lambda, weight): SampleResult) {
-        let pixel = &mut self.px[k];
-        let bk = k * self.nb..(k + 1) * self.nb;
-        if l.is_finite() {
-            pixel.add(l, &lambda, weight, self.max_c);
-            if let Some(sp) = self.spectral {
-                SpectralBuckets::add(
-                    sp,
-                    &mut self.buckets.sums[bk.clone()],
-                    &mut self.buckets.weights[bk],
-                    l,
-                    &lambda,
-                    weight,
-                    self.max_c,
-                );
-            }
-        } else {
-            self.bad += 1;
-            pixel.add_dropped(weight);
-            if let Some(sp) = self.spectral {
-                SpectralBuckets::add_dropped(sp, &mut self.buckets.weights[bk], &lambda, weight);
-            }
-        }
-    }
-}
-
 /// Passes of growing size over the sample indices 0..spp (1, 2, 4, 8, 16, then 16 at a
 /// time): early passes give a quick full image for --time and Ctrl-C, later ones keep the
 /// per-pass overhead small.
@@ -337,24 +293,11 @@ fn camera_sample(
     sampler: &mut Sampler,
     counter: &mut RayCounter,
 ) -> (SampledSpectrum, SampledWavelengths, f32) {
-    let (p_film, weight) = film_sample(filter, (x, y), s, sampler);
-    let (l, lambda) = trace(scene, p_film, sampler, counter);
-    (l, lambda, weight)
-}
-
-/// Starts sample `s` of pixel `(x, y)` (full-image coordinates) in `sampler` and draws
-/// its film position by pbrt-v4's filter importance sampling: the position and the
-/// filter weight.
-#[inline(always)]
-pub(crate) fn film_sample(
-    filter: &FilterSampler,
-    (x, y): (u32, u32),
-    s: u32,
-    sampler: &mut Sampler,
-) -> (Vec2, f32) {
     sampler.start_pixel_sample((x, y), s);
     let (offset, weight) = filter.sample(sampler.get_pixel_2d());
-    (Vec2::new(x as f32 + 0.5, y as f32 + 0.5) + offset, weight)
+    let p_film = Vec2::new(x as f32 + 0.5, y as f32 + 0.5) + offset;
+    let (l, lambda) = trace(scene, p_film, sampler, counter);
+    (l, lambda, weight)
 }
 
 /// The radiance a camera ray through film position `p_film` brings, at the sample's
@@ -366,31 +309,6 @@ fn trace(
     sampler: &mut Sampler,
     counter: &mut RayCounter,
 ) -> (SampledSpectrum, SampledWavelengths) {
-    let (c, mut lambda) = camera_ray(scene, p_film, sampler);
-    // A ray the lens blocks is a sample of zero.
-    let l = match c {
-        Some(c) => {
-            // Direct calls, so path::li stays inlinable.
-            let l = match scene.settings.integrator {
-                IntegratorKind::Path => path::li(scene, c.ray, &mut lambda, sampler, counter),
-                IntegratorKind::VolPath => volpath::li(scene, c.ray, &mut lambda, sampler, counter),
-                IntegratorKind::LightPath => unreachable!("light paths start at the lights"),
-            };
-            l * (c.weight * scene.settings.exposure)
-        }
-        None => SampledSpectrum::splat(0.0),
-    };
-    (l, lambda)
-}
-
-/// The camera ray through film position `p_film` (`None` where the lens blocks it) and
-/// the sample's wavelengths, drawn from the sampler's dimensions after the film position.
-#[inline(always)]
-pub(crate) fn camera_ray(
-    scene: &Scene,
-    p_film: Vec2,
-    sampler: &mut Sampler,
-) -> (Option<CameraRay>, SampledWavelengths) {
     let time = sampler.get_1d();
     let p_lens = sampler.get_2d();
     let u_lambda = sampler.get_1d();
@@ -403,8 +321,20 @@ pub(crate) fn camera_ray(
         p_lens,
         time,
     };
-    let c = scene.camera.sample_ray(&cs, &mut lambda);
-    (c, lambda)
+    // A ray the lens blocks is a sample of zero.
+    let l = match scene.camera.sample_ray(&cs, &mut lambda) {
+        Some(c) => {
+            // Direct calls, so path::li stays inlinable.
+            let l = match scene.settings.integrator {
+                IntegratorKind::Path => path::li(scene, c.ray, &mut lambda, sampler, counter),
+                IntegratorKind::VolPath => volpath::li(scene, c.ray, &mut lambda, sampler, counter),
+                IntegratorKind::LightPath => unreachable!("light paths start at the lights"),
+            };
+            l * (c.weight * scene.settings.exposure)
+        }
+        None => SampledSpectrum::splat(0.0),
+    };
+    (l, lambda)
 }
 
 /// Light tracing splats anywhere on the film, so the pixel samples (each starts one

@@ -3,8 +3,6 @@
 pub mod lightpath;
 pub mod path;
 pub mod volpath;
-pub mod wavefront;
-pub mod wide_diffuse;
 
 /// Rays traced, for the end-of-render statistics.
 #[derive(Clone, Copy, Debug, Default)]

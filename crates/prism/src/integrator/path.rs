@@ -5,8 +5,8 @@
 use super::RayCounter;
 use crate::geometry::ray::offset_ray_origin;
 use crate::geometry::Ray;
-use crate::material::{Bsdf, Bxdf, BxdfFlags, Material, MaterialEvalContext, TransportMode};
-pub(super) use crate::sampling::warp::power_heuristic;
+use crate::material::{Bsdf, BxdfFlags, Material, MaterialEvalContext, TransportMode};
+use crate::sampling::warp::power_heuristic;
 use crate::sampling::Sampler;
 use crate::scene::{Scene, SurfaceInteraction};
 use crate::spectrum::{SampledSpectrum, SampledWavelengths};
@@ -15,13 +15,13 @@ use glam::Vec3;
 /// Where the previous scattering happened, for the MIS weight of emission found by
 /// BSDF sampling.
 #[derive(Clone, Copy)]
-pub(super) struct PrevVertex {
-    pub(super) p: Vec3,
+struct PrevVertex {
+    p: Vec3,
     /// Shading normal there, which light sampling from it followed.
-    pub(super) n: Vec3,
+    n: Vec3,
     /// BSDF-sampling density of the direction that led here.
-    pub(super) pdf_bsdf: f32,
-    pub(super) specular: bool,
+    pdf_bsdf: f32,
+    specular: bool,
 }
 
 /// Radiance arriving along `ray` at the camera; a dispersive specular interface may
@@ -33,173 +33,74 @@ pub fn li(
     sampler: &mut Sampler,
     rays: &mut RayCounter,
 ) -> SampledSpectrum {
-    let mut path = PathState::new(ray);
+    let max_depth = scene.settings.max_depth;
+    let mut l = SampledSpectrum::ZERO;
+    let mut beta = SampledSpectrum::ONE;
+    let mut eta_scale = 1.0f32;
+    let mut depth = 0u32;
+    let mut ray = ray;
+    let mut prev = PrevVertex {
+        p: ray.o,
+        n: Vec3::ZERO,
+        pdf_bsdf: 1.0,
+        specular: true,
+    };
+    let mut any_non_specular = false;
+
     loop {
         rays.camera_or_bounce += 1;
         // Borrowed where the query left it: moved out of the Option, the interaction
         // would be copied with wide loads of the narrower stores that just wrote it,
         // which stall on store forwarding.
-        let hit = scene.intersect(&path.ray, f32::INFINITY);
-        if !path.bounce(scene, hit.as_ref(), lambda, sampler, rays) {
+        let hit = scene.intersect(&ray, f32::INFINITY);
+        let Some(si) = &hit else {
+            l += beta * escaped_radiance(scene, ray.d, lambda, depth == 0 || prev.specular, &prev);
             break;
-        }
-    }
-    path.l
-}
-
-/// A path in flight: what one step of the path loop reads and updates.
-#[derive(Clone, Copy)]
-pub struct PathState {
-    /// The radiance gathered so far.
-    pub l: SampledSpectrum,
-    /// The throughput up to the next vertex.
-    pub beta: SampledSpectrum,
-    /// Product of eta^2 over the transmissions so far, which Russian roulette divides out.
-    eta_scale: f32,
-    /// Scattering events so far.
-    depth: u32,
-    /// The ray to the next vertex.
-    pub ray: Ray,
-    pub(super) prev: PrevVertex,
-    pub(super) any_non_specular: bool,
-}
-
-impl PathState {
-    /// A path that starts with camera ray `ray`.
-    #[inline(always)]
-    pub fn new(ray: Ray) -> Self {
-        Self {
-            l: SampledSpectrum::ZERO,
-            beta: SampledSpectrum::ONE,
-            eta_scale: 1.0,
-            depth: 0,
-            ray,
-            prev: PrevVertex {
-                p: ray.o,
-                n: Vec3::ZERO,
-                pdf_bsdf: 1.0,
-                specular: true,
-            },
-            any_non_specular: false,
-        }
-    }
-
-    /// One step of the path loop at `hit`, the closest hit of `self.ray`: adds the
-    /// emission found there and the light sampled from it, and sets the ray to the next
-    /// vertex. False when the path ends.
-    #[inline(always)]
-    pub fn bounce(
-        &mut self,
-        scene: &Scene,
-        hit: Option<&SurfaceInteraction>,
-        lambda: &mut SampledWavelengths,
-        sampler: &mut Sampler,
-        rays: &mut RayCounter,
-    ) -> bool {
-        let Some(si) = hit else {
-            self.escape(scene, lambda);
-            return false;
         };
-        let ctx = MaterialEvalContext::new(si.hit.p, si.hit.n, si.hit.uv, si.wo);
-        let Some(material) = self.material(scene, si, &ctx, lambda) else {
-            return false;
-        };
-        // Made where it stays and borrowed: moved, the BxDF would be copied with wide
-        // loads of the narrower stores that wrote it, which stall on store forwarding.
-        let mut bxdf = material.bxdf_for_path(&ctx, lambda);
-        let Some(bxdf) = &mut bxdf else {
-            self.cross_interface(si);
-            return true;
-        };
-        self.count_bounce(scene, bxdf);
-        self.scatter(scene, si, bxdf, lambda, sampler, rays)
-    }
 
-    /// The path's ray left the scene: adds the lights at infinity.
-    #[inline(always)]
-    pub fn escape(&mut self, scene: &Scene, lambda: &SampledWavelengths) {
-        let full_weight = self.depth == 0 || self.prev.specular;
-        self.l += self.beta * escaped_radiance(scene, self.ray.d, lambda, full_weight, &self.prev);
-    }
-
-    /// The first part of a step at surface `si` (whose material context is `ctx`): adds
-    /// the emission found there and returns the material that scatters the path, `None`
-    /// where the path ends (at the maximum depth). The caller makes the BxDF
-    /// (`Material::bxdf_for_path`); `None` there is an interface ([`Self::cross_interface`]),
-    /// anything else counts a bounce ([`Self::count_bounce`]).
-    #[inline(always)]
-    pub fn material<'s>(
-        &mut self,
-        scene: &'s Scene,
-        si: &SurfaceInteraction,
-        ctx: &MaterialEvalContext,
-        lambda: &SampledWavelengths,
-    ) -> Option<&'s Material> {
-        let (ray, prev, depth) = (self.ray, &self.prev, self.depth);
+        // Emission found by the path.
         if let Some(li) = si.area_light {
             let light = &scene.lights[li as usize];
             let le = light.area_radiance(si.hit.n, si.wo, lambda);
             if !le.is_zero() {
                 if depth == 0 || prev.specular {
-                    self.l += self.beta * le;
+                    l += beta * le;
                 } else {
                     let pdf_light = scene.light_sampler.pmf(li as usize)
                         * light.pdf_li(&scene.shapes, prev.p, prev.n, si.hit.p, si.hit.n, ray.time);
-                    self.l += self.beta * le * power_heuristic(1.0, prev.pdf_bsdf, 1.0, pdf_light);
+                    l += beta * le * power_heuristic(1.0, prev.pdf_bsdf, 1.0, pdf_light);
                 }
             }
         }
-        let material = scene.materials[si.material as usize].resolve(ctx);
-        if depth == scene.settings.max_depth && !matches!(material, Material::Interface) {
-            return None;
+
+        let ctx = MaterialEvalContext::new(si.hit.p, si.hit.n, si.hit.uv, si.wo);
+        let material = scene.materials[si.material as usize].resolve(&ctx);
+        if depth == max_depth && !matches!(material, Material::Interface) {
+            break;
         }
-        Some(material)
-    }
-
-    /// An interface at `si`: the path continues straight through without counting a
-    /// bounce. Light sampling cannot see through it (shadow rays stop there), so
-    /// emission found beyond it takes the full weight, as after a specular bounce
-    /// (pbrt-v4).
-    #[inline(always)]
-    pub fn cross_interface(&mut self, si: &SurfaceInteraction) {
-        self.prev.specular = true;
-        let ray = self.ray;
-        self.ray = Ray {
-            o: offset_ray_origin(si.hit.p, si.hit.n, ray.d),
-            d: ray.d,
-            time: ray.time,
+        let mut bxdf = material.bxdf_for_path(&ctx, lambda);
+        let Some(bxdf) = &mut bxdf else {
+            // An interface: continue straight through without counting a bounce. Light
+            // sampling cannot see through it (shadow rays stop there), so emission found
+            // beyond it takes the full weight, as after a specular bounce (pbrt-v4).
+            prev.specular = true;
+            ray = Ray {
+                o: offset_ray_origin(si.hit.p, si.hit.n, ray.d),
+                d: ray.d,
+                time: ray.time,
+            };
+            continue;
         };
-    }
-
-    /// Counts the bounce that `bxdf` scatters, regularizing it if the scene asks.
-    #[inline(always)]
-    pub fn count_bounce(&mut self, scene: &Scene, bxdf: &mut Bxdf) {
-        self.depth += 1;
-        if scene.settings.regularize && self.any_non_specular {
+        depth += 1;
+        if scene.settings.regularize && any_non_specular {
             bxdf.regularize();
         }
-    }
-
-    /// The rest of a step at `si`, scattered by `bxdf`: samples a light and the BSDF and
-    /// sets the ray to the next vertex. False when the path ends.
-    #[inline(always)]
-    pub fn scatter(
-        &mut self,
-        scene: &Scene,
-        si: &SurfaceInteraction,
-        bxdf: &Bxdf,
-        lambda: &SampledWavelengths,
-        sampler: &mut Sampler,
-        rays: &mut RayCounter,
-    ) -> bool {
-        let time = self.ray.time;
         let bsdf = Bsdf::new(si.hit.ns, si.hit.dpdu, bxdf);
         let flags = bsdf.flags();
         let wo = bsdf.render_to_local(si.wo);
 
         if flags.is_non_specular() {
-            self.l +=
-                self.beta * sample_ld(scene, si, &bsdf, wo, time, flags, lambda, sampler, rays);
+            l += beta * sample_ld(scene, si, &bsdf, wo, ray.time, flags, lambda, sampler, rays);
         } else {
             // Keep the sample dimensions aligned whatever the material.
             sampler.get_1d();
@@ -210,52 +111,50 @@ impl PathState {
         let u = sampler.get_2d();
         let Some((bs, cos)) = bsdf.sample_f_with_local_wo(wo, uc, u, TransportMode::Radiance)
         else {
-            return false;
+            break;
         };
-        self.beta *= bs.f * (cos / bs.pdf);
+        beta *= bs.f * (cos / bs.pdf);
         let pdf_bsdf = if bs.pdf_is_proportional {
             bsdf.pdf_with_local_wo(wo, bs.wi, TransportMode::Radiance)
         } else {
             bs.pdf
         };
-        self.any_non_specular |= !bs.is_specular();
+        any_non_specular |= !bs.is_specular();
         if bs.is_transmission() {
-            self.eta_scale *= bs.eta * bs.eta;
+            eta_scale *= bs.eta * bs.eta;
         }
-        self.prev = PrevVertex {
+        prev = PrevVertex {
             p: si.hit.p,
             n: si.hit.ns,
             pdf_bsdf,
             specular: bs.is_specular(),
         };
-        self.ray = Ray {
+        ray = Ray {
             o: offset_ray_origin(si.hit.p, si.hit.n, bs.wi),
             d: bs.wi,
-            time,
+            time: ray.time,
         };
-        self.roulette(sampler.get_1d())
-    }
 
-    /// Russian roulette on the throughput after a bounce, with uniform sample `u_rr`;
-    /// false when the path ends.
-    #[inline(always)]
-    pub(super) fn roulette(&mut self, u_rr: f32) -> bool {
-        let rr_beta = (self.beta * self.eta_scale).max_component();
-        if rr_beta < 1.0 && self.depth > 1 {
+        let rr_beta = (beta * eta_scale).max_component();
+        let u_rr = sampler.get_1d();
+        if rr_beta < 1.0 && depth > 1 {
             let q = (1.0 - rr_beta).max(0.0);
             if u_rr < q {
-                return false;
+                break;
             }
-            self.beta /= 1.0 - q;
+            beta /= 1.0 - q;
         }
-        !self.beta.is_zero()
+        if beta.is_zero() {
+            break;
+        }
     }
+    l
 }
 
 /// Radiance of the lights at infinity along an escaped ray, MIS-weighted against light
 /// sampling at the previous vertex as for area lights (full weight when light sampling
 /// could not have found it).
-#[inline(always)]
+#[inline]
 fn escaped_radiance(
     scene: &Scene,
     d: Vec3,
@@ -282,7 +181,7 @@ fn escaped_radiance(
 
 /// Direct lighting at a surface vertex by light sampling, MIS-weighted against BSDF
 /// sampling.
-#[inline(always)]
+#[inline]
 #[allow(clippy::too_many_arguments)]
 fn sample_ld(
     scene: &Scene,
