@@ -18,6 +18,9 @@ const POWER_WAVELENGTH_SETS: usize = 64;
 #[derive(Clone, Debug, Default)]
 pub struct PowerLightSampler {
     distrib: Distribution1D,
+    /// `distrib`'s pmf of each light, computed once: a division per light sample is a
+    /// wait in every next-event estimate.
+    pmf: Vec<f32>,
     count: usize,
 }
 
@@ -51,8 +54,10 @@ impl PowerLightSampler {
                 }
             })
             .collect();
+        let distrib = Distribution1D::new(&power);
         Self {
-            distrib: Distribution1D::new(&power),
+            pmf: (0..lights.len()).map(|i| distrib.pmf(i)).collect(),
+            distrib,
             count: lights.len(),
         }
     }
@@ -63,7 +68,8 @@ impl PowerLightSampler {
         if self.count == 0 {
             return None;
         }
-        let (i, pmf, _) = self.distrib.sample_discrete(u);
+        let i = self.distrib.find(u);
+        let pmf = self.pmf[i];
         if pmf == 0.0 {
             None
         } else {
@@ -76,7 +82,7 @@ impl PowerLightSampler {
         if self.count == 0 {
             0.0
         } else {
-            self.distrib.pmf(i)
+            self.pmf[i]
         }
     }
 }

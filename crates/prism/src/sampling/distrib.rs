@@ -95,8 +95,9 @@ impl Distribution1D {
         }
     }
 
+    /// The bin `sample_discrete` picks for `u`, without its pmf and remapped `u`.
     #[inline]
-    fn find(&self, u: f32) -> usize {
+    pub fn find(&self, u: f32) -> usize {
         // Largest i with cdf[i] <= u, skipping zero-width bins.
         let i = self.cdf.partition_point(|&c| c <= u);
         i.saturating_sub(1).min(self.func.len() - 1)
