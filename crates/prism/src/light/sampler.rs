@@ -18,8 +18,8 @@ const POWER_WAVELENGTH_SETS: usize = 64;
 #[derive(Clone, Debug, Default)]
 pub struct PowerLightSampler {
     distrib: Distribution1D,
-    /// `distrib`'s pmf of each light, computed once: a division per light sample is a
-    /// wait in every next-event estimate.
+    /// `distrib.pmf(i)` for each light, precomputed so that neither light sampling nor
+    /// the MIS weight at an emitter hit divides.
     pmf: Vec<f32>,
     count: usize,
 }
@@ -84,5 +84,45 @@ impl PowerLightSampler {
         } else {
             self.pmf[i]
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::light::PointLight;
+    use crate::spectrum::Spectrum;
+    use glam::Vec3;
+
+    /// The sampler picks lights as its power distribution's `sample_discrete` does, with
+    /// the same probabilities bit for bit (it keeps them precomputed), zero power included.
+    #[test]
+    fn samples_as_the_power_distribution() {
+        for scales in [&[1.0, 0.0, 3.0][..], &[0.0, 0.0], &[5.0], &[2.0, 1.0, 0.0]] {
+            let lights: Vec<Light> = scales
+                .iter()
+                .map(|&scale| {
+                    Light::Point(PointLight {
+                        p: Vec3::ZERO,
+                        i: Spectrum::Constant(1.0),
+                        scale,
+                    })
+                })
+                .collect();
+            let s = PowerLightSampler::new(&lights);
+            for u in [0.0, 0.2, 0.5, 0.9, 1.0 - f32::EPSILON, 1.0] {
+                let (i, pmf, _) = s.distrib.sample_discrete(u);
+                let want = (pmf != 0.0).then_some((i, pmf.to_bits()));
+                assert_eq!(
+                    s.sample(u).map(|(i, p)| (i, p.to_bits())),
+                    want,
+                    "{scales:?} {u}"
+                );
+            }
+            for i in 0..lights.len() {
+                assert_eq!(s.pmf(i).to_bits(), s.distrib.pmf(i).to_bits());
+            }
+        }
+        assert_eq!(PowerLightSampler::new(&[]).sample(0.5), None);
     }
 }

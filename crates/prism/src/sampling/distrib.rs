@@ -95,7 +95,8 @@ impl Distribution1D {
         }
     }
 
-    /// The bin `sample_discrete` picks for `u`, without its pmf and remapped `u`.
+    /// The bin `sample_discrete` picks for `u`, without its pmf and remapped `u`: a
+    /// value in `0..len()`.
     #[inline]
     pub fn find(&self, u: f32) -> usize {
         // Largest i with cdf[i] <= u, skipping zero-width bins.
