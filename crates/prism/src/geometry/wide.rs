@@ -82,6 +82,12 @@ mod imp {
     pub fn bitmask(a: M) -> u32 {
         unsafe { _mm256_movemask_ps(a.0) as u32 }
     }
+    /// The sign bits' exclusive or; a mask is read by its sign bits alone (`and`, `or`,
+    /// `not` are bitwise and `bitmask` takes the sign bits).
+    #[inline(always)]
+    pub fn sign_xor(a: F, b: F) -> M {
+        M(unsafe { _mm256_xor_ps(a.0, b.0) })
+    }
 }
 
 // The portable representation: the implementation without AVX, and built in tests
@@ -168,6 +174,11 @@ mod portable {
     pub fn bitmask(a: M) -> u32 {
         a.0[0].bitmask() | a.0[1].bitmask() << 4
     }
+    #[inline(always)]
+    pub fn sign_xor(a: F, b: F) -> M {
+        let neg = |v: Vec4| v.cmplt(Vec4::ZERO);
+        M([neg(a.0[0]) ^ neg(b.0[0]), neg(a.0[1]) ^ neg(b.0[1])])
+    }
 }
 
 /// Eight `f32` lanes.
@@ -217,6 +228,14 @@ impl F32x8 {
     #[inline(always)]
     pub fn cmpge(self, o: Self) -> M32x8 {
         o.cmple(self)
+    }
+
+    /// The lanes where `self` and `o` have opposite signs, for lanes where neither is
+    /// zero or NaN (elsewhere the lane is unspecified, and may differ between the AVX and
+    /// the portable representation).
+    #[inline(always)]
+    pub fn signs_differ(self, o: Self) -> M32x8 {
+        M32x8(imp::sign_xor(self.0, o.0))
     }
 }
 
@@ -314,6 +333,31 @@ mod tests {
             assert_eq!((!p).bitmask(), !mp & 0xff);
         }
         assert_eq!(F32x8::splat(2.0).to_array(), [2.0; 8]);
+    }
+
+    /// `signs_differ` on lanes that are neither zero nor NaN, in the representation in
+    /// use and in the portable one.
+    #[test]
+    fn signs_differ_where_specified() {
+        use super::portable as p;
+        let mut rng = crate::sampling::Pcg32::new(7, 1);
+        for _ in 0..2000 {
+            let mut v = || {
+                let x = (rng.uniform() - 0.5) * 1e3;
+                if x == 0.0 {
+                    1.0
+                } else {
+                    x
+                }
+            };
+            let a: [f32; 8] = std::array::from_fn(|_| v());
+            let b: [f32; 8] = std::array::from_fn(|_| v());
+            let want = (0..8).fold(0, |m, i| m | (((a[i] < 0.0) != (b[i] < 0.0)) as u32) << i);
+            let (x, y) = (F32x8::from_array(&a), F32x8::from_array(&b));
+            assert_eq!(x.signs_differ(y).bitmask(), want);
+            assert_eq!((!x.signs_differ(y)).bitmask(), !want & 0xff);
+            assert_eq!(p::bitmask(p::sign_xor(p::load(&a), p::load(&b))), want);
+        }
     }
 
     /// The portable halves give the same bits as the representation in use (the AVX

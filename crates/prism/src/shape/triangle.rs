@@ -6,11 +6,12 @@
 //! ([`TriangleGroup`]) and tests a group with [`WatertightRayGroup`], the same test on
 //! eight lanes ([`F32x8`]: one AVX register, or two SSE ones) (the multi-primitive leaf test of Wald et al. 2014, "Embree: A Kernel Framework
 //! for Efficient CPU Ray Tracing", section 4.3). Each lane performs exactly the scalar
-//! operations in the scalar order (no fused multiply-adds, the same double-precision
+//! arithmetic in the scalar order (no fused multiply-adds, the same double-precision
 //! fallback for an edge function that is exactly zero, taken only for the lanes that
-//! need it), and the lanes' hits are resolved in lane order as the scalar loop would
-//! resolve them, so the result is bit-identical to testing the eight triangles one
-//! after another with [`WatertightRay`].
+//! need it; the sign tests are the scalar ones or, with no zero edge function, their
+//! equivalent on sign bits), and the lanes' hits are resolved in lane order as the
+//! scalar loop would resolve them, so the result is bit-identical to testing the eight
+//! triangles one after another with [`WatertightRay`].
 
 use super::SurfaceHit;
 use crate::geometry::wide::{F32x8, M32x8};
@@ -353,21 +354,30 @@ impl WatertightRayGroup {
         let mut e2 = ax * by - ay * bx;
         let zero = F32x8::splat(0.0);
         let on_edge = (e0.cmpeq(zero) | e1.cmpeq(zero) | e2.cmpeq(zero)).bitmask();
-        if on_edge != 0 {
+        // The edge functions have mixed signs: the ray passes outside the triangle.
+        let mixed = if on_edge != 0 {
             (e0, e1, e2) = edges_in_double(on_edge, [ax, ay, bx, by, cx, cy], [e0, e1, e2]);
-        }
-        let mixed = (e0.cmplt(zero) | e1.cmplt(zero) | e2.cmplt(zero))
-            & (e0.cmpgt(zero) | e1.cmpgt(zero) | e2.cmpgt(zero));
+            (e0.cmplt(zero) | e1.cmplt(zero) | e2.cmplt(zero))
+                & (e0.cmpgt(zero) | e1.cmpgt(zero) | e2.cmpgt(zero))
+        } else {
+            // No edge function is zero, so each is positive or negative (or NaN, in a
+            // lane that `in_range` below rejects): mixed is a sign that differs from e0's.
+            e0.signs_differ(e1) | e0.signs_differ(e2)
+        };
         let det = e0 + e1 + e2;
         let t_scaled = (e0 * az + e1 * bz + e2 * cz) * self.sz;
         let tmax = F32x8::splat(t_max);
         let tmax_det = tmax * det;
         let neg = det.cmplt(zero) & (t_scaled.cmpge(zero) | t_scaled.cmplt(tmax_det));
         let pos = det.cmpgt(zero) & (t_scaled.cmple(zero) | t_scaled.cmpgt(tmax_det));
+        let miss: M32x8 = mixed | det.cmpeq(zero) | neg | pos;
+        // Most groups miss here, before the division.
+        if (!miss).bitmask() == 0 {
+            return None;
+        }
         let inv_det = F32x8::splat(1.0) / det;
         let t = t_scaled * inv_det;
         let in_range = t.cmpgt(zero) & t.cmplt(tmax);
-        let miss: M32x8 = mixed | det.cmpeq(zero) | neg | pos;
         let mask = (!miss & in_range).bitmask();
         if mask == 0 {
             return None;
