@@ -368,17 +368,19 @@ impl WatertightRayGroup {
         let t_scaled = (e0 * az + e1 * bz + e2 * cz) * self.sz;
         let tmax = F32x8::splat(t_max);
         let tmax_det = tmax * det;
-        let neg = det.cmplt(zero) & (t_scaled.cmpge(zero) | t_scaled.cmplt(tmax_det));
-        let pos = det.cmpgt(zero) & (t_scaled.cmple(zero) | t_scaled.cmpgt(tmax_det));
-        let miss: M32x8 = mixed | det.cmpeq(zero) | neg | pos;
-        // Most groups miss here, before the division.
-        if (!miss).bitmask() == 0 {
+        // The scalar test's rejections (det = 0, or t_scaled on the wrong side of 0 or
+        // beyond t_max * det for det's sign), as the lanes that pass them. A NaN lane
+        // (an empty one) passes none, so most groups are done here, before the division.
+        let ahead = (det.cmplt(zero) & t_scaled.cmplt(zero) & t_scaled.cmpge(tmax_det))
+            | (det.cmpgt(zero) & t_scaled.cmpgt(zero) & t_scaled.cmple(tmax_det));
+        let candidate: M32x8 = !mixed & ahead;
+        if candidate.bitmask() == 0 {
             return None;
         }
         let inv_det = F32x8::splat(1.0) / det;
         let t = t_scaled * inv_det;
         let in_range = t.cmpgt(zero) & t.cmplt(tmax);
-        let mask = (!miss & in_range).bitmask();
+        let mask = (candidate & in_range).bitmask();
         if mask == 0 {
             return None;
         }
