@@ -361,7 +361,7 @@ impl WatertightRayGroup {
                 & (e0.cmpgt(zero) | e1.cmpgt(zero) | e2.cmpgt(zero))
         } else {
             // No edge function is zero, so each is positive or negative (or NaN, in a
-            // lane that `in_range` below rejects): mixed is a sign that differs from e0's.
+            // lane that `ahead` below rejects): mixed is a sign that differs from e0's.
             e0.signs_differ(e1) | e0.signs_differ(e2)
         };
         let det = e0 + e1 + e2;
