@@ -21,7 +21,6 @@ pub struct PowerLightSampler {
     /// `distrib.pmf(i)` for each light, precomputed so that neither light sampling nor
     /// the MIS weight at an emitter hit divides.
     pmf: Vec<f32>,
-    count: usize,
 }
 
 impl PowerLightSampler {
@@ -58,14 +57,13 @@ impl PowerLightSampler {
         Self {
             pmf: (0..lights.len()).map(|i| distrib.pmf(i)).collect(),
             distrib,
-            count: lights.len(),
         }
     }
 
     /// A light index and its probability.
     #[inline]
     pub fn sample(&self, u: f32) -> Option<(usize, f32)> {
-        if self.count == 0 {
+        if self.pmf.is_empty() {
             return None;
         }
         let i = self.distrib.find(u);
@@ -79,7 +77,7 @@ impl PowerLightSampler {
 
     #[inline]
     pub fn pmf(&self, i: usize) -> f32 {
-        if self.count == 0 {
+        if self.pmf.is_empty() {
             0.0
         } else {
             self.pmf[i]
