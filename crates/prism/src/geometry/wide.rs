@@ -185,7 +185,9 @@ mod portable {
 #[derive(Clone, Copy, Debug)]
 pub struct F32x8(imp::F);
 
-/// Eight lane masks, from comparing [`F32x8`]s.
+/// Eight lane masks, from comparing [`F32x8`]s. A lane is true when its sign bit is set:
+/// a comparison sets all of its bits, [`F32x8::signs_differ`] only the sign bit, so masks
+/// are combined bitwise and read through their sign bits alone (`bitmask`).
 #[derive(Clone, Copy, Debug)]
 pub struct M32x8(imp::M);
 

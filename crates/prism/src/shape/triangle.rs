@@ -4,8 +4,9 @@
 //!
 //! The accelerator stores its triangles eight at a time in structure-of-arrays groups
 //! ([`TriangleGroup`]) and tests a group with [`WatertightRayGroup`], the same test on
-//! eight lanes ([`F32x8`]: one AVX register, or two SSE ones) (the multi-primitive leaf test of Wald et al. 2014, "Embree: A Kernel Framework
-//! for Efficient CPU Ray Tracing", section 4.3). Each lane performs exactly the scalar
+//! eight lanes ([`F32x8`]: one AVX register, or two SSE ones), the multi-primitive
+//! leaf test of Wald et al. 2014 ("Embree: A Kernel Framework for Efficient CPU Ray
+//! Tracing", section 4.3). Each lane performs exactly the scalar
 //! arithmetic in the scalar order (no fused multiply-adds, the same double-precision
 //! fallback for an edge function that is exactly zero, taken only for the lanes that
 //! need it; the sign tests are the scalar ones or, with no zero edge function, their
