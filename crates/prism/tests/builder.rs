@@ -17,8 +17,7 @@ use prism::spectrum::Spectrum;
 use prism::texture::SpectrumTexture;
 use std::path::{Path, PathBuf};
 
-mod common;
-use common::*;
+use crate::common::*;
 
 // ---------------------------------------------------------------------------------------
 // Helpers

@@ -23,8 +23,7 @@ use prism::spectrum::dispersion::{glass, LAMBDA_D};
 use prism::spectrum::Spectrum;
 use std::path::Path;
 
-mod common;
-use common::*;
+use crate::common::*;
 
 const W: u32 = 640;
 const H: u32 = 32;

@@ -27,8 +27,7 @@ use std::f64::consts::PI;
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
 
-mod common;
-use common::*;
+use crate::common::*;
 
 /// A rendered crop: luminance per pixel, with each pixel centre's offset in pixels from
 /// the optical axis (x right, y up).

@@ -2,9 +2,7 @@
 //! declarations, object instancing. Each directive is checked on the built `Scene`, and
 //! each kind of bad input by its located error.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use glam::{Vec2, Vec3};
 use prism::camera::{CameraSample, Projection};
 use prism::medium::{MediumId, MediumInterface};

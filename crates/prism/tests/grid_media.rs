@@ -11,9 +11,7 @@
 //! - an RGB grid absorbs per colour;
 //! - grid errors name the place.
 
-mod common;
-
-use common::render_seeded;
+use crate::common::render_seeded;
 use prism::film::Film;
 use prism::scene::builder::{load_str, LoadOptions};
 use prism::scene::Scene;

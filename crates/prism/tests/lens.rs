@@ -18,8 +18,7 @@ use prism::spectrum::SampledWavelengths;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
-mod common;
-use common::*;
+use crate::common::*;
 
 /// BK7's Sellmeier equation, n^2 = 1 + sum B l^2 / (l^2 - C), l in micrometres.
 fn bk7(lambda_nm: f64) -> f64 {

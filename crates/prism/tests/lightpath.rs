@@ -12,8 +12,7 @@
 use prism::scene::Scene;
 use prism::spectrum::color::luminance;
 
-mod common;
-use common::*;
+use crate::common::*;
 
 const RES: u32 = 48;
 

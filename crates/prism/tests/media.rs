@@ -12,9 +12,7 @@
 //! - the scene errors of media (integrator, types, phase parameters);
 //! - cornell-fog against the Mitsuba 3 reference of the peer harness.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use prism::film::Film;
 use prism::imageio::read_exr;
 use prism::render::{render, RenderOptions};

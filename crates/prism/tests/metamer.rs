@@ -25,9 +25,7 @@
 //! about one path in 25); "agrees" is within 4 combined standard errors (a false failure
 //! about once in 16000), "differs" is more than 10.
 
-mod common;
-
-use common::FILE;
+use crate::common::FILE;
 use prism::render::{render, RenderOptions};
 use prism::scene::builder::{load_str, LoadOptions};
 use prism::spectrum::color::{luminance, spectrum_to_xyz, xyz_to_linear_srgb};

@@ -8,9 +8,7 @@
 //! pixel's value is then the emitted radiance times the fraction of pixel area and
 //! shutter time the emitter covers, which the motion fixes exactly.
 
-mod common;
-
-use common::{assert_error_at, load, render_seeded, try_load};
+use crate::common::{assert_error_at, load, render_seeded, try_load};
 use prism::scene::builder::LoadOptions;
 use prism::scene::Scene;
 use prism::spectrum::color::luminance;

@@ -7,9 +7,7 @@
 //! `stdillum-D65`, only its colour differs. Tolerances are 4 standard errors of the
 //! image mean, from the spread of the pixel values (fixed seed).
 
-mod common;
-
-use common::{assert_error_at, try_load_in, TempDir, FILE};
+use crate::common::{self, assert_error_at, try_load_in, TempDir, FILE};
 use prism::render::{render, RenderOptions};
 use prism::scene::builder::{load_str, LoadOptions};
 use prism::spectrum::color::luminance;

@@ -3,9 +3,7 @@
 //! scaled as pbrt-v4 scales them (by CIE_Y_INTEGRAL, undoing the emitter's photometric
 //! normalisation), and the EXR carries them as `S0.<centre>nm` channels.
 
-mod common;
-
-use common::{assert_error_at, load, TempDir};
+use crate::common::{assert_error_at, load, TempDir};
 use prism::imageio::{write_exr_spectral, RgbImage, SpectralLayers};
 use prism::render::{render, RenderOptions};
 use prism::spectrum::color::{inner_product_y, luminance};
