@@ -182,6 +182,36 @@ fn spot_light_irradiance_and_falloff() {
     }
 }
 
+/// pbrt-v4 takes cos(coneangle - conedeltaangle) of a negative difference too: a 3 degree
+/// cone with the default delta of 5 is at full intensity out to 2 degrees, and its
+/// `power` normalisation uses that. Past twice the cone angle the falloff is clamped to
+/// start on the axis instead of inverting.
+#[test]
+fn spot_light_delta_above_the_cone_angle_is_pbrt_v4s() {
+    let spot = |cone: f32, delta: f32| {
+        let src = format!(
+            "WorldBegin\nLightSource \"spot\" \"float power\" 100 \"float coneangle\" {cone} \
+             \"float conedeltaangle\" {delta} \"blackbody I\" 3000"
+        );
+        let scene = load(&src, Path::new("."));
+        let Light::Spot(s) = &scene.lights[0] else {
+            panic!("a spot light")
+        };
+        s.clone()
+    };
+    let s = spot(3.0, 5.0);
+    assert_eq!(s.cos_falloff_start, 2f32.to_radians().cos());
+    assert_eq!(s.cos_falloff_end, 3f32.to_radians().cos());
+    let (cs, ce) = (2f64.to_radians().cos(), 3f64.to_radians().cos());
+    let k = 2.0 * PI * ((1.0 - cs) + (cs - ce) / 2.0);
+    let phi = s.scale as f64 * inner_product_y(|l| s.i.eval(l)) as f64 * k;
+    // 1 - cos(2 degrees) in f32 keeps about 4 digits; the clamped start (0 degrees)
+    // would give 144.
+    assert!((phi - 100.0).abs() < 0.1, "{phi}");
+    let s = spot(2.0, 5.0);
+    assert_eq!(s.cos_falloff_start, 1.0);
+}
+
 #[test]
 fn spot_light_power_is_pbrt_v4s() {
     let src = r#"WorldBegin

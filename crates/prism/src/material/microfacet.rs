@@ -18,9 +18,18 @@ pub struct TrowbridgeReitz {
 }
 
 impl TrowbridgeReitz {
+    /// A rough lobe keeps both alphas at least 1e-4, as pbrt-v4's constructor does: with
+    /// one axis rough and the other at 0, D divides by zero (NaN for every normal).
     #[inline]
     pub fn new(alpha_x: f32, alpha_y: f32) -> Self {
-        Self { alpha_x, alpha_y }
+        let d = Self { alpha_x, alpha_y };
+        if d.effectively_smooth() {
+            return d;
+        }
+        Self {
+            alpha_x: alpha_x.max(1e-4),
+            alpha_y: alpha_y.max(1e-4),
+        }
     }
 
     #[inline]
@@ -213,6 +222,39 @@ mod tests {
         }
         assert_eq!(d.lambda(Vec3::X), 0.0);
         assert_eq!(d.g1(Vec3::Z), 1.0);
+    }
+
+    /// One axis rough and the other 0 (brushed metal, or a roughness texture at 0 on one
+    /// axis): the alphas are floored at 1e-4, as pbrt-v4's, so D, the visible-normal
+    /// sampler and its density stay finite; a lobe smooth on both axes stays specular.
+    #[test]
+    fn one_axis_zero_roughness_stays_finite() {
+        let d = TrowbridgeReitz::new(0.3, 0.0);
+        assert_eq!((d.alpha_x(), d.alpha_y()), (0.3, 1e-4));
+        let wo = spherical(0.7, 0.4);
+        for wm in [
+            Vec3::new(0.1, 0.0, 1.0).normalize(),
+            spherical(0.3, 0.2),
+            Vec3::Z,
+        ] {
+            assert!(
+                d.d(wm).is_finite() && d.d_visible(wo, wm).is_finite(),
+                "{wm}"
+            );
+        }
+        for u in [
+            Vec2::new(0.2, 0.7),
+            Vec2::new(0.9, 0.1),
+            Vec2::new(0.5, 0.5),
+        ] {
+            let wm = d.sample_wm(wo, u);
+            assert!(
+                wm.is_finite() && d.d_visible(wo, wm).is_finite(),
+                "{u}: {wm}"
+            );
+        }
+        assert_eq!(TrowbridgeReitz::new(5e-4, 0.0).alpha_y(), 0.0);
+        assert!(TrowbridgeReitz::new(5e-4, 0.0).effectively_smooth());
     }
 
     #[test]

@@ -110,15 +110,20 @@ impl Builder {
                 format!("spot light \"coneangle\" {cone_angle} must be in [0, 180] degrees"),
             ));
         }
-        let mut start = cone_angle - cone_delta;
-        if !(0.0..=cone_angle).contains(&start) {
-            // pbrt-v4 would invert the falloff (full intensity outside the cone).
-            start = start.clamp(0.0, cone_angle);
+        // pbrt-v4 takes the cosine of `coneangle - conedeltaangle` as it is, so a delta
+        // above the cone angle (a small cone with the default delta of 5) starts the
+        // falloff at |coneangle - delta|, which is what prism does. Beyond twice the cone
+        // angle pbrt-v4's falloff would invert (dark inside the cone, full intensity
+        // outside it), and a negative delta fails its check: those are clamped here.
+        let mut start = (cone_angle - cone_delta).abs();
+        if cone_delta < 0.0 || start > cone_angle {
+            start = (cone_angle - cone_delta).clamp(0.0, cone_angle);
             self.warn(
                 &params.loc_of("conedeltaangle").unwrap_or(loc.clone()),
                 format!(
-                    "spot light: \"conedeltaangle\" {cone_delta} outside [0, coneangle \
-                     {cone_angle}]; the falloff starts at {start} degrees"
+                    "spot light: \"conedeltaangle\" {cone_delta} outside [0, 2 coneangle \
+                     = {}]; the falloff starts at {start} degrees",
+                    2.0 * cone_angle
                 ),
             );
         }
