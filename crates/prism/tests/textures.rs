@@ -240,6 +240,51 @@ fn imagemap_decodes_srgb_wraps_and_shares_images() {
     std::fs::remove_dir_all(&d).unwrap();
 }
 
+/// pbrt-v4 folds a constant `scale` texture over an image into the image's own scale,
+/// which applies before `invert` and the albedo clamp: a reflectance map of 0.5 times 3
+/// is an albedo of 1 (not 1.5), and `invert` of a float map times 0.5 is 1 - 0.5 v (not
+/// 0.5 (1 - v)). The constant may be either argument of a float `scale`.
+#[test]
+fn constant_scale_folds_into_an_image_texture() {
+    let d = dir("scale-fold");
+    png(&d, "g.png", 1, 1, &[188, 188, 188]);
+    let body = format!(
+        "Texture \"img\" \"spectrum\" \"imagemap\" \"string filename\" \"g.png\"\n\
+         Texture \"bright\" \"spectrum\" \"scale\" \"texture tex\" \"img\" \"float scale\" 3\n\
+         Texture \"inv\" \"float\" \"imagemap\" \"string filename\" \"g.png\" \"bool invert\" true\n\
+         Texture \"half\" \"float\" \"scale\" \"float tex\" 0.5 \"texture scale\" \"inv\"\n\
+         Texture \"same\" \"spectrum\" \"scale\" \"texture tex\" \"img\" \"float scale\" 1\n\
+         Material \"diffuse\" \"texture reflectance\" \"bright\"\n{TRI}\n\
+         Material \"conductor\" \"texture roughness\" \"half\"\n{TRI}\n\
+         Material \"diffuse\" \"texture reflectance\" \"same\"\n{TRI}"
+    );
+    let l = world(&body, &d);
+    let mat = |i: usize| l.scene.materials[l.scene.mesh_info[i].material as usize].clone();
+    let v = srgb_decode(188);
+    assert!((v - 0.5).abs() < 0.01, "{v}");
+    let Material::Diffuse {
+        reflectance: bright,
+    } = mat(0)
+    else {
+        panic!()
+    };
+    assert!(
+        matches!(bright, SpectrumTexture::Image { .. }),
+        "{bright:?}"
+    );
+    assert!((grey(&bright, Vec2::splat(0.5)) - 1.0).abs() < 1e-3);
+    let Material::Conductor { roughness, .. } = mat(1) else {
+        panic!()
+    };
+    let f = roughness.u.evaluate(&ctx(Vec2::splat(0.5)));
+    assert!((f - (1.0 - 0.5 * v)).abs() < 1e-5, "{f}");
+    let Material::Diffuse { reflectance: same } = mat(2) else {
+        panic!()
+    };
+    assert!((grey(&same, Vec2::splat(0.5)) - v).abs() < 1e-4);
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
 #[test]
 fn rgb_texture_values_follow_the_parameter_kind() {
     // The same texture as an albedo (clamped to 1) and as an unbounded conductor eta.

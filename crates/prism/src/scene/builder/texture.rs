@@ -195,10 +195,7 @@ impl Builder {
         };
         Ok(Some(match class {
             "constant" => FloatTexture::Constant(params.get_one_float("value", 1.0)?),
-            "scale" => FloatTexture::Scaled {
-                tex: tex(self, "tex", 1.0)?,
-                scale: tex(self, "scale", 1.0)?,
-            },
+            "scale" => float_scaled(tex(self, "tex", 1.0)?, tex(self, "scale", 1.0)?),
             "mix" => FloatTexture::Mix {
                 tex1: tex(self, "tex1", 0.0)?,
                 tex2: tex(self, "tex2", 1.0)?,
@@ -247,10 +244,7 @@ impl Builder {
             "constant" => self
                 .spectrum_tex(params, "value", kind)?
                 .unwrap_or(SpectrumTexture::Constant(Spectrum::Constant(1.0))),
-            "scale" => SpectrumTexture::Scaled {
-                tex: tex(self, "tex", 1.0)?,
-                scale: ftex(self, "scale", 1.0)?,
-            },
+            "scale" => spectrum_scaled(tex(self, "tex", 1.0)?, ftex(self, "scale", 1.0)?),
             "mix" => SpectrumTexture::Mix {
                 tex1: tex(self, "tex1", 0.0)?,
                 tex2: tex(self, "tex2", 1.0)?,
@@ -523,4 +517,45 @@ fn direction(params: &ParamSet, render_from_texture: &Transform, loc: &Loc) -> S
         ));
     }
     Ok(d.normalize())
+}
+
+/// pbrt-v4's `FloatScaledTexture::Create`: a constant factor of 1 on either side gives
+/// the other texture, and a constant factor on an image texture is folded into the
+/// image's own `scale`, which applies before `invert` (so `max(0, 1 - s v)`, not
+/// `s max(0, 1 - v)`).
+fn float_scaled(tex: Arc<FloatTexture>, scale: Arc<FloatTexture>) -> FloatTexture {
+    for (t, s) in [(&tex, &scale), (&scale, &tex)] {
+        if let FloatTexture::Constant(cs) = **s {
+            if cs == 1.0 {
+                return (**t).clone();
+            }
+            if let FloatTexture::Image(lookup) = &**t {
+                let mut lookup = lookup.clone();
+                lookup.scale *= cs;
+                return FloatTexture::Image(lookup);
+            }
+        }
+    }
+    FloatTexture::Scaled { tex, scale }
+}
+
+/// pbrt-v4's `SpectrumScaledTexture::Create`: a constant factor of 1 gives the texture,
+/// and a constant factor on an image texture is folded into the image's `scale`, which
+/// applies before `invert` and the albedo clamp (so a reflectance map times 3 is clamped
+/// to 1, not tripled).
+fn spectrum_scaled(tex: Arc<SpectrumTexture>, scale: Arc<FloatTexture>) -> SpectrumTexture {
+    if let FloatTexture::Constant(cs) = *scale {
+        if cs == 1.0 {
+            return (*tex).clone();
+        }
+        if let SpectrumTexture::Image { lookup, kind } = &*tex {
+            let mut lookup = lookup.clone();
+            lookup.scale *= cs;
+            return SpectrumTexture::Image {
+                lookup,
+                kind: *kind,
+            };
+        }
+    }
+    SpectrumTexture::Scaled { tex, scale }
 }
