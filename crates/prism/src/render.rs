@@ -174,7 +174,11 @@ pub fn render(
                                 );
                                 let max_c = scene.settings.max_component;
                                 if l.is_finite() {
-                                    pixel.add(l, &lambda, weight, max_c);
+                                    // The exposure (shutter length times ISO / 100) is
+                                    // the sensor's: pbrt-v4 applies it to the RGB
+                                    // and not to the spectral buckets.
+                                    let exposed = l * scene.settings.exposure;
+                                    pixel.add(exposed, &lambda, weight, max_c);
                                     if let Some(sp) = &spectral {
                                         SpectralBuckets::add(
                                             sp,
@@ -300,8 +304,9 @@ fn camera_sample(
     (l, lambda, weight)
 }
 
-/// The radiance a camera ray through film position `p_film` brings, at the sample's
-/// wavelengths (the sampler is at the sample's first dimension after the film position).
+/// The radiance a camera ray through film position `p_film` brings, times the camera's
+/// ray weight and before the exposure, at the sample's wavelengths (the sampler is at
+/// the sample's first dimension after the film position).
 #[inline(always)]
 fn trace(
     scene: &Scene,
@@ -330,7 +335,7 @@ fn trace(
                 IntegratorKind::VolPath => volpath::li(scene, c.ray, &mut lambda, sampler, counter),
                 IntegratorKind::LightPath => unreachable!("light paths start at the lights"),
             };
-            l * (c.weight * scene.settings.exposure)
+            l * c.weight
         }
         None => SampledSpectrum::splat(0.0),
     };
@@ -522,7 +527,11 @@ fn splat_tile(
                     &mut counter,
                 );
                 let rgb = if l.is_finite() {
-                    Some(crate::film::clamped_rgb(l, &lambda, max_c))
+                    Some(crate::film::clamped_rgb(
+                        l * scene.settings.exposure,
+                        &lambda,
+                        max_c,
+                    ))
                 } else {
                     bad += 1;
                     None

@@ -55,6 +55,20 @@ fn a_flat_spectrum_fills_every_bucket_with_one() {
     assert!((y - 1.0).abs() < 0.04, "luminance {y}");
 }
 
+/// The exposure (ISO / 100 times the shutter's length) is the sensor's: pbrt-v4's
+/// `SpectralFilm::AddSample` applies it to the RGB only, so the buckets keep the
+/// radiance while the luminance doubles at ISO 200.
+#[test]
+fn the_exposure_scales_the_rgb_and_not_the_buckets() {
+    let (v, rgb, _) = render_buckets(&scene("\"float iso\" 200", "[ 360 1  830 1 ]"));
+    for x in &v {
+        assert!((x - 1.0).abs() < 1e-4, "bucket {x}");
+    }
+    let y: f32 = rgb.iter().map(|&p| luminance(p)).sum::<f32>() / rgb.len() as f32;
+    // As above: 4 relative standard errors of under 1 % each.
+    assert!((y - 2.0).abs() < 0.08, "luminance {y}");
+}
+
 #[test]
 fn a_step_spectrum_shows_in_the_buckets() {
     // 8 buckets of 50 nm over 400-800 nm; the emitter radiates only below 600 nm.

@@ -127,23 +127,26 @@ impl Builder {
         let cp = &cam.params;
         let mut shutter_open = cp.get_one_float("shutteropen", 0.0)?;
         let mut shutter_close = cp.get_one_float("shutterclose", 1.0)?;
+        // pbrt-v4 scales the image by the shutter's length and stops with an error when
+        // it is not positive. prism swaps reversed times, and renders an instantaneous
+        // shutter with the default exposure: the image of the scene frozen at that time.
         if shutter_close < shutter_open {
             self.warn(
                 &cam.loc,
-                format!("shutterclose {shutter_close} < shutteropen {shutter_open}: swapped"),
+                format!(
+                    "shutterclose {shutter_close} < shutteropen {shutter_open}: swapped \
+                     (pbrt-v4 stops with an error)"
+                ),
             );
             std::mem::swap(&mut shutter_open, &mut shutter_close);
         }
-        // pbrt-v4 scales the image by the shutter's length, so an instantaneous shutter
-        // would give a black image; prism renders that instant with the default
-        // exposure instead: the image of the scene frozen at that time.
         let mut exposure_time = shutter_close - shutter_open;
         if exposure_time == 0.0 {
             self.warn(
                 &cam.loc,
                 format!(
                     "shutteropen = shutterclose = {shutter_open}: the scene is rendered at that \
-                     instant with exposure time 1 (pbrt-v4 would render black)"
+                     instant with exposure time 1 (pbrt-v4 stops with an error)"
                 ),
             );
             exposure_time = 1.0;
