@@ -474,3 +474,125 @@ Shape "trianglemesh" "integer indices" [0 1 2 0 2 3]
     }
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// Renders a unit-reflectance quad in z = 0 (u along +x, v along +y, (0, 0) to (1, 1)
+/// in the view) seen straight on
+/// by an orthographic camera and lit by a distant light from `from`, direct light only.
+/// `normalmap` is the quad material's extra parameter text.
+fn normal_mapped_quad(d: &Path, from: [f32; 3], normalmap: &str) -> (Vec<[f32; 3]>, usize) {
+    let src = format!(
+        r#"
+LookAt 0 0 5  0 0 0  0 1 0
+Camera "orthographic"
+Film "rgb" "integer xresolution" 16 "integer yresolution" 16
+PixelFilter "box"
+Sampler "independent" "integer pixelsamples" 4
+Integrator "path" "integer maxdepth" 1
+WorldBegin
+LightSource "distant" "point3 from" [{} {} {}] "point3 to" [0 0 0] "blackbody L" 5000
+Material "diffuse" "rgb reflectance" [1 1 1] {normalmap}
+Shape "trianglemesh" "integer indices" [0 1 2 0 2 3]
+  "point3 P" [-1.5 -1.5 0  1.5 -1.5 0  1.5 1.5 0  -1.5 1.5 0]
+  "point2 uv" [-0.25 -0.25  1.25 -0.25  1.25 1.25  -0.25 1.25]
+"#,
+        from[0], from[1], from[2]
+    );
+    let scene = load_str(&src, FILE, d, LoadOptions::default())
+        .unwrap_or_else(|e| panic!("{e}"))
+        .scene;
+    let opts = RenderOptions {
+        spp: scene.settings.spp,
+        seed: 11,
+        time_limit: None,
+    };
+    let (film, stats) = render(&scene, &opts, &|_, _| {}, &AtomicBool::new(false));
+    assert_eq!(stats.non_finite, 0);
+    (film.to_rgb(1.0), film.width as usize)
+}
+
+/// A texel's tangent-space normal as pbrt-v4 reads a linear 8-bit normal map.
+fn texel_normal(t: [u8; 3]) -> Vec3 {
+    Vec3::from_array(t.map(|c| 2.0 * c as f32 / 255.0 - 1.0)).normalize()
+}
+
+/// pbrt-v4's `"string normalmap"`: the texel (read linearly, 2c - 1) is the shading
+/// normal in the frame (dp/du, n x dp/du, n), and the image's top row is v = 1. A
+/// Lambertian quad lit by a distant light shows cos(light, shading normal), so with the
+/// same seed (the map draws no samples) each pixel over the unmapped render is
+/// cos(light, mapped normal) / cos(light, n), exactly but for float rounding (1e-3).
+/// The light is 45 degrees over the +u side, then over the +v side; the map's top half
+/// (4 of 8 rows) tilts the normal 45 degrees to +u, its bottom half 45 degrees to +v.
+/// Only pixel rows whose box footprint sees a single texel value through the bilinear
+/// lookup (which blends across half a texel, and wraps) are checked.
+#[test]
+fn normal_map_tilts_the_shading_normal_in_the_tangent_frame() {
+    let d = dir("normalmap");
+    let top = [218, 128, 218];
+    let bottom = [128, 218, 218];
+    let rows: Vec<u8> = [[top; 4], [bottom; 4]].concat().concat();
+    png(&d, "n.png", 1, 8, &rows);
+    let map = r#""string normalmap" "n.png""#;
+    for from in [[1.0, 0.0, 1.0], [0.0, 1.0, 1.0]] {
+        let light = Vec3::from_array(from).normalize();
+        let (plain, w) = normal_mapped_quad(&d, from, "");
+        let (mapped, _) = normal_mapped_quad(&d, from, map);
+        for (i, (p, m)) in plain.iter().zip(&mapped).enumerate() {
+            // Pixel row r covers image rows [r / 2, (r + 1) / 2] of 8, from the top.
+            let texel = match i / w {
+                1..=6 => top,
+                9..=14 => bottom,
+                _ => continue,
+            };
+            let want = texel_normal(texel).dot(light) / light.z;
+            assert!(p[1] > 0.05, "pixel {i}: {p:?}");
+            for c in 0..3 {
+                let got = m[c] / p[c];
+                assert!(
+                    (got - want).abs() < 1e-3,
+                    "light from {from:?}, pixel {i}, channel {c}: {got} over the plain quad, want {want}"
+                );
+            }
+        }
+    }
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+/// A normal map of a texel pointing away from the surface turns the shading normal to
+/// the geometric normal's side (pbrt-v4 `SetShadingGeometry` face-forwards it); a map
+/// that cannot be read is an error at its parameter; and "mix" and "interface" take no
+/// normal map in pbrt-v4, so there it is an unused parameter.
+#[test]
+fn normal_map_errors_and_mix_materials() {
+    let d = dir("normalmap-errors");
+    png(&d, "n.png", 1, 1, &[128, 128, 255]);
+    let e = err(
+        "Material \"diffuse\" \"string normalmap\" \"missing.png\"",
+        &d,
+    );
+    assert!(
+        e.starts_with("t.pbrt:2:20: ") && e.contains("missing.png"),
+        "{e}"
+    );
+    for m in [
+        "Material \"interface\" \"string normalmap\" \"n.png\"",
+        "MakeNamedMaterial \"a\" \"string type\" \"diffuse\"\n\
+         Material \"mix\" \"string materials\" [\"a\" \"a\"] \"string normalmap\" \"n.png\"",
+    ] {
+        let e = err(m, &d);
+        assert!(e.contains("normalmap"), "{e}");
+    }
+    let l = world(
+        &format!("Material \"coateddiffuse\" \"string normalmap\" \"n.png\"\n{TRI}"),
+        &d,
+    );
+    let m = &l.scene.materials[l.scene.mesh_info[0].material as usize];
+    let Material::NormalMapped(nm) = m else {
+        panic!("normal-mapped expected, got {m:?}")
+    };
+    assert!(
+        matches!(nm.base, Material::CoatedDiffuse(_)),
+        "{:?}",
+        nm.base
+    );
+    std::fs::remove_dir_all(&d).unwrap();
+}

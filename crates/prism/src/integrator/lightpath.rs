@@ -89,7 +89,8 @@ pub fn trace(
             continue;
         };
         depth += 1;
-        let bsdf = Bsdf::new(si.hit.ns, si.hit.dpdu, bxdf);
+        let (ns, dpdu) = material.shading_frame(&si.hit);
+        let bsdf = Bsdf::new(ns, dpdu, bxdf);
         let wo = bsdf.render_to_local(si.wo);
         let u_cam = sampler.get_2d();
         if bsdf.flags().is_non_specular() {

@@ -308,7 +308,8 @@ pub fn li(
         if scene.settings.regularize && any_non_specular {
             bxdf.regularize();
         }
-        let bsdf = Bsdf::new(si.hit.ns, si.hit.dpdu, bxdf);
+        let (ns, dpdu) = material.shading_frame(&si.hit);
+        let bsdf = Bsdf::new(ns, dpdu, bxdf);
         let flags = bsdf.flags();
         let wo = bsdf.render_to_local(si.wo);
 

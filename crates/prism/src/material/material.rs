@@ -10,9 +10,11 @@ use super::{
     Bxdf, CoatedConductorBxdf, CoatedDiffuseBxdf, ConductorBxdf, DielectricBxdf, DiffuseBxdf,
     DiffuseTransmissionBxdf, DispersiveDielectricBxdf, ThinDielectricBxdf, TrowbridgeReitz,
 };
+use crate::geometry::Frame;
 use crate::sampling::rng::hash;
+use crate::shape::SurfaceHit;
 use crate::spectrum::{SampledSpectrum, SampledWavelengths, Spectrum};
-use crate::texture::{FloatTexture, SpectrumTexture, TextureEvalContext};
+use crate::texture::{FloatTexture, ImageLookup, SpectrumTexture, TextureEvalContext};
 use glam::{Vec2, Vec3};
 
 /// What a material sees of the shading point (pbrt-v4 `MaterialEvalContext`).
@@ -202,8 +204,50 @@ pub enum Material {
     CoatedDiffuse(Box<CoatedDiffuse>),
     CoatedConductor(Box<CoatedConductor>),
     Mix(Box<MixMaterial>),
+    /// A material whose shading normal comes from a tangent-space normal map.
+    NormalMapped(Box<NormalMapped>),
     /// A boundary that does not scatter light (media boundaries).
     Interface,
+}
+
+/// pbrt-v4's `"string normalmap"`: an RGB image (read as linear values) of shading
+/// normals in the tangent frame of (dp/du, n), each channel mapped from [0, 1] to
+/// [-1, 1]; the BxDF is `base`'s.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NormalMapped {
+    /// Neither a mix nor an interface (the builder wraps only scattering materials).
+    pub base: Material,
+    /// The image at (u, 1 - v), bilinear, repeating, as pbrt-v4's `NormalMap` reads it.
+    pub map: ImageLookup,
+}
+
+impl NormalMapped {
+    /// The shading normal and tangent at `hit` (pbrt-v4 `NormalMap` followed by
+    /// `SetShadingGeometry`): the mapped normal in the frame whose x axis is dp/du made
+    /// orthogonal to the shading normal, the tangent made orthogonal to the mapped
+    /// normal, and the normal turned to the geometric normal's side. A map texel of no
+    /// direction (all channels 0.5) keeps the surface's own frame.
+    #[inline]
+    pub fn shading_frame(&self, hit: &SurfaceHit) -> (Vec3, Vec3) {
+        let ctx = TextureEvalContext {
+            p: hit.p,
+            n: hit.n,
+            uv: hit.uv,
+        };
+        let c = self.map.rgb(&ctx);
+        let local = (Vec3::from_array(c) * 2.0 - Vec3::ONE).normalize_or_zero();
+        let frame = Frame::from_xz(hit.dpdu, hit.ns);
+        let ns = frame.from_local(local).normalize_or_zero();
+        if ns == Vec3::ZERO {
+            return (hit.ns, hit.dpdu);
+        }
+        let dpdu = (hit.dpdu - ns * hit.dpdu.dot(ns)).normalize_or_zero();
+        let ns = if ns.dot(hit.n) < 0.0 { -ns } else { ns };
+        if dpdu == Vec3::ZERO {
+            return (ns, Frame::from_z(ns).x);
+        }
+        (ns, dpdu)
+    }
 }
 
 /// pbrt's convention: an index of refraction of 0 means none (vacuum).
@@ -235,7 +279,10 @@ impl Material {
         ctx: &MaterialEvalContext,
         lambda: &mut SampledWavelengths,
     ) -> Option<Bxdf> {
-        let m = self.resolve(ctx);
+        let mut m = self.resolve(ctx);
+        if let Material::NormalMapped(n) = m {
+            m = &n.base;
+        }
         match m {
             Material::DispersiveDielectric { eta, roughness } if !lambda.secondary_terminated() => {
                 if dispersive_is_specular(&roughness.distribution(&ctx.tex), eta.sample(lambda)) {
@@ -256,6 +303,16 @@ impl Material {
             m = mix.choose(ctx);
         }
         m
+    }
+
+    /// The shading normal and tangent a resolved material's BSDF is placed by: the
+    /// surface's own, or a normal map's.
+    #[inline(always)]
+    pub fn shading_frame(&self, hit: &SurfaceHit) -> (Vec3, Vec3) {
+        match self {
+            Material::NormalMapped(m) => m.shading_frame(hit),
+            _ => (hit.ns, hit.dpdu),
+        }
     }
 
     /// The BxDF at this point and these wavelengths, or `None` for an interface. A
@@ -344,6 +401,7 @@ impl Material {
                 ))
             }
             Material::Mix(m) => return m.choose(ctx).bxdf(ctx, lambda),
+            Material::NormalMapped(m) => return m.base.bxdf(ctx, lambda),
             Material::Interface => return None,
         })
     }
@@ -488,5 +546,66 @@ mod tests {
             Some(Bxdf::Dielectric(_))
         ));
         assert_eq!(l, fresh);
+    }
+
+    fn normal_mapped(texel: [f32; 3]) -> NormalMapped {
+        use crate::texture::{ImageFilter, TexImage, TextureMapping2D, WrapMode};
+        NormalMapped {
+            base: diffuse(0.5),
+            map: ImageLookup {
+                image: std::sync::Arc::new(TexImage {
+                    width: 1,
+                    height: 1,
+                    rgb: vec![texel],
+                    alpha: None,
+                }),
+                mapping: TextureMapping2D::Uv {
+                    scale: Vec2::ONE,
+                    delta: Vec2::ZERO,
+                },
+                filter: ImageFilter::Bilinear,
+                wrap: WrapMode::Repeat,
+                scale: 1.0,
+                invert: false,
+            },
+        }
+    }
+
+    /// A tilted surface whose dp/du is not orthogonal to its shading normal.
+    fn hit() -> SurfaceHit {
+        let n = Vec3::new(0.0, 0.6, 0.8);
+        SurfaceHit {
+            p: Vec3::ZERO,
+            n,
+            ns: n,
+            uv: Vec2::new(0.3, 0.7),
+            dpdu: Vec3::new(2.0, 0.5, 0.0),
+        }
+    }
+
+    /// The map's texel is the normal in the frame (dp/du made orthogonal to n, n x that,
+    /// n): the straight-up texel keeps n, a texel along +x gives the tangent's direction,
+    /// and the returned tangent is orthogonal to the new normal. A texel pointing into
+    /// the surface is turned to the geometric normal's side, and a texel of no direction
+    /// keeps the surface's frame.
+    #[test]
+    fn normal_map_frame() {
+        let h = hit();
+        let t = (h.dpdu - h.n * h.n.dot(h.dpdu)).normalize();
+        let (ns, dpdu) = normal_mapped([0.5, 0.5, 1.0]).shading_frame(&h);
+        assert!(ns.abs_diff_eq(h.n, 1e-6), "{ns}");
+        assert!(dpdu.abs_diff_eq(t, 1e-6), "{dpdu}");
+        let (ns, dpdu) = normal_mapped([1.0, 0.5, 1.0]).shading_frame(&h);
+        assert!(ns.abs_diff_eq((t + h.n).normalize(), 1e-6), "{ns}");
+        assert!(dpdu.dot(ns).abs() < 1e-6 && (dpdu.length() - 1.0).abs() < 1e-6);
+        let (ns, _) = normal_mapped([0.5, 1.0, 1.0]).shading_frame(&h);
+        assert!(
+            ns.abs_diff_eq((h.n.cross(t) + h.n).normalize(), 1e-6),
+            "{ns}"
+        );
+        let (ns, _) = normal_mapped([0.5, 0.5, 0.0]).shading_frame(&h);
+        assert!(ns.abs_diff_eq(h.n, 1e-6), "{ns}");
+        let (ns, dpdu) = normal_mapped([0.5, 0.5, 0.5]).shading_frame(&h);
+        assert_eq!((ns, dpdu), (h.ns, h.dpdu));
     }
 }

@@ -2,10 +2,12 @@
 //! wherever pbrt-v4 takes them.
 
 use super::*;
-use crate::material::{CoatedConductor, CoatedDiffuse, LayerParams, MixMaterial};
+use crate::material::{CoatedConductor, CoatedDiffuse, LayerParams, MixMaterial, NormalMapped};
 use crate::sampling::rng::hash;
 use crate::spectrum::dispersion::IorModel;
-use crate::texture::SpectrumTexture;
+use crate::texture::{
+    ColorEncoding, ImageFilter, ImageLookup, SpectrumTexture, TextureMapping2D, WrapMode,
+};
 
 const MATERIALS: &[&str] = &[
     "diffuse",
@@ -49,17 +51,49 @@ impl Builder {
         params: &ParamSet,
         loc: &Loc,
     ) -> SceneResult<Material> {
-        if params.has("displacement") || params.has("normalmap") {
-            let n = if params.has("displacement") {
-                "displacement"
-            } else {
-                "normalmap"
-            };
+        if params.has("displacement") {
             return Err(self.unsupported(
-                &params.loc_of(n).unwrap_or_else(|| loc.clone()),
-                &format!("\"{n}\""),
+                &params.loc_of("displacement").unwrap_or_else(|| loc.clone()),
+                "\"displacement\" (bump mapping)",
             ));
         }
+        let m = self.material_class(class, params, loc)?;
+        // pbrt-v4's scattering materials read "normalmap"; "mix" and "interface" do not,
+        // so there it stays unused and is reported as such.
+        if matches!(m, Material::Mix(_) | Material::Interface) {
+            return Ok(m);
+        }
+        let filename = params.get_one_string("normalmap", "")?;
+        if filename.is_empty() {
+            return Ok(m);
+        }
+        let image = self.texture_image(
+            &filename,
+            Some(ColorEncoding::Linear),
+            &params.loc_of("normalmap").unwrap_or_else(|| loc.clone()),
+        )?;
+        Ok(Material::NormalMapped(Box::new(NormalMapped {
+            base: m,
+            map: ImageLookup {
+                image,
+                mapping: TextureMapping2D::Uv {
+                    scale: Vec2::ONE,
+                    delta: Vec2::ZERO,
+                },
+                filter: ImageFilter::Bilinear,
+                wrap: WrapMode::Repeat,
+                scale: 1.0,
+                invert: false,
+            },
+        })))
+    }
+
+    fn material_class(
+        &mut self,
+        class: &str,
+        params: &ParamSet,
+        loc: &Loc,
+    ) -> SceneResult<Material> {
         Ok(match class {
             "diffuse" => Material::Diffuse {
                 reflectance: self

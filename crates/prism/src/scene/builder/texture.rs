@@ -412,7 +412,7 @@ impl Builder {
 
     /// The decoded image for `filename`, read once per (file, encoding). Integer
     /// images are decoded as sRGB unless told otherwise; float images are linear.
-    fn texture_image(
+    pub(super) fn texture_image(
         &mut self,
         filename: &str,
         encoding: Option<ColorEncoding>,
