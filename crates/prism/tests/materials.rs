@@ -183,7 +183,8 @@ fn conductor_and_dielectric_take_textures() {
     let Some(Bxdf::Dielectric(b)) = m.bxdf(&ctx(), &lambda()) else {
         panic!()
     };
-    assert_eq!((b.distrib.alpha_x(), b.distrib.alpha_y()), (0.09, 0.0));
+    // vroughness defaults to 0; a rough lobe keeps both alphas at least 1e-4 (pbrt-v4).
+    assert_eq!((b.distrib.alpha_x(), b.distrib.alpha_y()), (0.09, 1e-4));
     let e =
         err("Texture \"r\" \"float\" \"constant\"\nMaterial \"dielectric\" \"texture eta\" \"r\"");
     assert!(e.contains("cannot be a texture"), "{e}");

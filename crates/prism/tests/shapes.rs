@@ -432,3 +432,152 @@ fn analytic_shapes_are_in_the_scene_table() {
     assert_eq!(kinds, ["sphere", "disk", "cylinder"]);
     assert_eq!(l.scene.accel.primitive_count(), 3);
 }
+
+/// Writes an 8-bit grey PNG of `w` x `h` pixels (row-major from the top).
+fn grey_png(path: &Path, w: u32, h: u32, bytes: &[u8]) {
+    image::save_buffer_with_format(
+        path,
+        bytes,
+        w,
+        h,
+        image::ColorType::L8,
+        image::ImageFormat::Png,
+    )
+    .unwrap();
+}
+
+/// pbrt-v4's alpha cut-outs: a black quad masked by an image (alpha 0 where u < 1/2, at
+/// world x < 0, which pbrt's camera shows on the image's right; 1 elsewhere) hides the
+/// emitter behind it only on the image's left, for camera rays and for shadow rays alike; with a constant alpha of 0.25 it lets 75 % of the light
+/// through. The emitter (L = 1, facing the camera) fills the view of an orthographic
+/// camera, maxdepth 1; pixels two columns away from the mask's edge are checked (the
+/// box filter reaches half a pixel). A second scene lights a
+/// diffuse floor (rho 0.5) through the same masked quad from a distant light straight
+/// above: the floor's radiance is rho E / pi on the open half and 0 under the opaque one.
+#[test]
+fn alpha_cut_outs_hide_and_reveal() {
+    let d = std::env::temp_dir().join(format!("prism-alpha-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    grey_png(&d.join("mask.png"), 2, 1, &[0, 255]);
+    let render_lum = |body: &str| -> (Vec<f64>, usize) {
+        let src = format!(
+            r#"LookAt 0 0 5  0 0 0  0 1 0
+Camera "orthographic"
+Film "rgb" "integer xresolution" 16 "integer yresolution" 16
+PixelFilter "box"
+Sampler "independent" "integer pixelsamples" 16
+Integrator "path" "integer maxdepth" 1
+WorldBegin
+{body}
+"#
+        );
+        let scene = load_str(&src, FILE, &d, LoadOptions::default())
+            .unwrap_or_else(|e| panic!("{e}\n{src}"))
+            .scene;
+        let opts = RenderOptions {
+            spp: scene.settings.spp,
+            seed: 5,
+            time_limit: None,
+        };
+        let (film, stats) = render(&scene, &opts, &|_, _| {}, &AtomicBool::new(false));
+        assert_eq!(stats.non_finite, 0);
+        let lum = film
+            .to_rgb(1.0)
+            .iter()
+            .map(|c| luminance(*c) as f64)
+            .collect();
+        (lum, film.width as usize)
+    };
+    let quad = |alpha: &str, z: f32| {
+        format!(
+            "Shape \"trianglemesh\" {alpha} \"integer indices\" [0 1 2 0 2 3]\n\
+             \"point3 P\" [-1 -1 {z}  1 -1 {z}  1 1 {z}  -1 1 {z}]\n\
+             \"point2 uv\" [0 0  1 0  1 1  0 1]"
+        )
+    };
+    let emitter = "AttributeBegin\nAreaLightSource \"diffuse\" \"rgb L\" [1 1 1]\n\
+         Shape \"trianglemesh\" \"integer indices\" [0 1 2 0 2 3]\n\
+         \"point3 P\" [-9 -9 -1  9 -9 -1  9 9 -1  -9 9 -1]\nAttributeEnd";
+    let mask = "Texture \"m\" \"float\" \"imagemap\" \"string filename\" \"mask.png\" \
+                \"string filter\" \"point\"\nMaterial \"diffuse\" \"rgb reflectance\" [0 0 0]";
+    // Emission seen through the mask: 0 on the image's left, 1 on its right (alpha 0).
+    let (lum, w) = render_lum(&format!(
+        "{emitter}\n{mask}\n{}",
+        quad("\"texture alpha\" \"m\"", 0.0)
+    ));
+    check_halves(&lum, w, 1.0);
+    // Constant alpha 0.25: the mean over the view is 0.75 (binomial per camera ray,
+    // n = 16 * 16 * 16: standard deviation 0.0068; bound 4 of them plus the emitter's
+    // 2e-3 normalisation).
+    let (lum, _) = render_lum(&format!(
+        "{emitter}\n{mask}\n{}",
+        quad("\"float alpha\" 0.25", 0.0)
+    ));
+    let mean = lum.iter().sum::<f64>() / lum.len() as f64;
+    assert!((mean - 0.75).abs() < 0.0292, "{mean}");
+    // Shadows: a distant light of irradiance E = pi straight down onto a floor at z = -1
+    // (rho 0.5, radiance 0.5) through the masked quad at z = 0, seen by the camera
+    // through nothing else (the quad is alpha 0 where the light passes it, and the
+    // camera rays, from above, see the quad's opaque right half as black).
+    let (lum, w) = render_lum(&format!(
+        "LightSource \"distant\" \"point3 from\" [0 0 1] \"point3 to\" [0 0 0] \"rgb L\" [{pi} {pi} {pi}]\n\
+         Material \"diffuse\" \"rgb reflectance\" [0.5 0.5 0.5]\n\
+         Shape \"trianglemesh\" \"integer indices\" [0 1 2 0 2 3]\n\
+         \"point3 P\" [-9 -9 -1  9 -9 -1  9 9 -1  -9 9 -1]\n{mask}\n{}",
+        quad("\"texture alpha\" \"m\"", 0.0),
+        pi = std::f32::consts::PI
+    ));
+    check_halves(&lum, w, 0.5);
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+/// Pixels in columns 0-5 of a `w`-wide image must be exactly 0; those in columns 10-15
+/// must have the mean `want` within 4 standard errors (from their spread: the
+/// wavelength samples make each pixel's estimate noisy) plus 2e-3 relative.
+fn check_halves(lum: &[f64], w: usize, want: f64) {
+    let mut open = Vec::new();
+    for (i, &l) in lum.iter().enumerate() {
+        match i % w {
+            0..=5 => assert_eq!(l, 0.0, "pixel {i}"),
+            10..=15 => open.push(l),
+            _ => {}
+        }
+    }
+    let n = open.len() as f64;
+    let mean = open.iter().sum::<f64>() / n;
+    let var = open.iter().map(|l| (l - mean).powi(2)).sum::<f64>() / (n - 1.0);
+    let tol = 4.0 * (var / n).sqrt() + 2e-3 * want;
+    assert!((mean - want).abs() < tol, "{mean} +- {tol}, want {want}");
+}
+
+/// An alpha of 1 (the default) masks nothing; an alpha on an area light or from a
+/// spectrum texture is an error at the parameter.
+#[test]
+fn alpha_parameter_errors() {
+    let tri = "\"point3 P\" [0 0 0 1 0 0 0 1 0]";
+    let l = world(&format!("Shape \"trianglemesh\" \"float alpha\" 1 {tri}"));
+    assert!(l
+        .scene
+        .shapes
+        .alpha(ShapeRef::Triangle { mesh: 0, tri: 0 })
+        .is_none());
+    let l = world(&format!(
+        "Shape \"trianglemesh\" \"float alpha\" 0.5 {tri}\nShape \"sphere\" \"float alpha\" 0.5"
+    ));
+    assert!(l
+        .scene
+        .shapes
+        .alpha(ShapeRef::Triangle { mesh: 0, tri: 0 })
+        .is_some());
+    assert!(l.scene.shapes.alpha(ShapeRef::Analytic(0)).is_some());
+    assert_error_at(
+        &format!("AreaLightSource \"diffuse\"\nShape \"trianglemesh\" \"float alpha\" 0.5 {tri}"),
+        "\"float alpha\"",
+        &["alpha", "area light"],
+    );
+    assert_error_at(
+        &format!("Texture \"s\" \"spectrum\" \"constant\"\nShape \"trianglemesh\" \"texture alpha\" \"s\" {tri}"),
+        "\"texture alpha\"",
+        &["float texture"],
+    );
+}

@@ -11,9 +11,11 @@
 //! 2013 on eight lanes ([`WatertightRayGroup`], one AVX register; bit-identical to the
 //! scalar test), after Embree's multi-triangle leaves (Wald et al. 2014, "Embree: A
 //! Kernel Framework for Efficient CPU Ray Tracing"). The SAH is told so: it counts a
-//! leaf's triangles in blocks of eight ([`BVH4_PARAMS`]), up to two blocks per leaf. A leaf that holds analytic shapes (spheres, disks,
-//! cylinders; rare) is described by a side table instead, so the triangle-only path
-//! never checks for them.
+//! leaf's triangles in blocks of eight ([`BVH4_PARAMS`]), up to two blocks per leaf. A
+//! leaf that holds primitives tested one at a time (analytic shapes: spheres, disks,
+//! cylinders; and the triangles of alpha-masked meshes, whose hits must each pass the
+//! alpha test; both rare) is described by a side table instead, so the triangle-only
+//! path never checks for them.
 
 pub mod bvh;
 pub mod bvh4;
@@ -70,19 +72,20 @@ pub const BVH4_PARAMS: BuildParams = BuildParams {
 };
 
 /// BVH4 leaf payloads: `first_group << GROUP_BITS | (groups - 1)` for a leaf of
-/// triangles only, or `MIXED | i` for a leaf with analytic shapes, described by `mixed[i]`.
+/// triangles only, or `MIXED | i` for a leaf with single primitives, described by
+/// `mixed[i]`.
 const MIXED: u32 = 1 << 30;
 const GROUP_BITS: u32 = 2;
 const MAX_GROUPS: usize = 1 << GROUP_BITS;
 
-/// A leaf that holds analytic shapes: its triangle groups and its analytic shapes
-/// (indices into `Tree::Bvh4::analytic`).
+/// A leaf that holds single primitives: its triangle groups and its singles (indices
+/// into `Tree::Bvh4::singles`).
 #[derive(Clone, Copy, Debug)]
 struct MixedLeaf {
     first_group: u32,
     groups: u32,
-    first_analytic: u32,
-    analytic: u32,
+    first_single: u32,
+    singles: u32,
 }
 
 #[derive(Clone, Debug)]
@@ -96,8 +99,9 @@ enum Tree {
         bvh: Bvh4,
         /// Triangle slot `8 g + lane` is `tris[g]`'s lane, `refs[8 g + lane]`.
         tris: Vec<TriangleGroup>,
-        /// Analytic slot `8 tris.len() + j` is shape `analytic[j]`, `refs[8 tris.len() + j]`.
-        analytic: Vec<u32>,
+        /// Primitives tested one at a time: slot `8 tris.len() + j` is `singles[j]`,
+        /// also `refs[8 tris.len() + j]`.
+        singles: Vec<ShapeRef>,
         mixed: Vec<MixedLeaf>,
     },
 }
@@ -107,7 +111,7 @@ impl Default for Tree {
         Tree::Bvh4 {
             bvh: Bvh4::default(),
             tris: vec![],
-            analytic: vec![],
+            singles: vec![],
             mixed: vec![],
         }
     }
@@ -172,23 +176,24 @@ impl Accel {
     }
 
     /// Collapses the binary BVH, then lays out each leaf's triangles in groups of eight
-    /// (in the order the collapse reaches the leaves) and its analytic shapes apart.
+    /// (in the order the collapse reaches the leaves) and its single primitives apart.
     fn build_bvh4(shapes: &Shapes, map: &PrimMap, bin: Bvh) -> Self {
         let Bvh { nodes: bin, order } = bin;
+        let grouped = |p: u32| map.is_triangle(p) && shapes.alpha(map.shape(p)).is_none();
         // First pass, with the collapse: each leaf's place, from its counts alone, so
         // that the binary nodes are gone before the groups are filled.
         let mut leaves: Vec<(u32, u32)> = Vec::new();
-        let (mut n_groups, mut n_analytic) = (0usize, 0usize);
+        let (mut n_groups, mut n_singles) = (0usize, 0usize);
         let mut mixed = Vec::new();
         let bvh = Bvh4::collapse_with(&bin, |first, n| {
             let range = &order[first as usize..(first + n) as usize];
-            let tris = range.iter().filter(|&&p| map.is_triangle(p)).count();
-            let (first_group, first_analytic) = (n_groups, n_analytic);
-            let (groups, analytic) = (tris.div_ceil(GROUP_LANES), n as usize - tris);
+            let tris = range.iter().filter(|&&p| grouped(p)).count();
+            let (first_group, first_single) = (n_groups, n_singles);
+            let (groups, singles) = (tris.div_ceil(GROUP_LANES), n as usize - tris);
             n_groups += groups;
-            n_analytic += analytic;
+            n_singles += singles;
             leaves.push((first, n));
-            if analytic == 0
+            if singles == 0
                 && (1..=MAX_GROUPS).contains(&groups)
                 && first_group < (MIXED >> GROUP_BITS) as usize
             {
@@ -197,30 +202,30 @@ impl Accel {
                 mixed.push(MixedLeaf {
                     first_group: first_group as u32,
                     groups: groups as u32,
-                    first_analytic: first_analytic as u32,
-                    analytic: analytic as u32,
+                    first_single: first_single as u32,
+                    singles: singles as u32,
                 });
                 assert!(
                     mixed.len() <= MIXED as usize,
-                    "too many leaves with analytic shapes"
+                    "too many leaves with single primitives"
                 );
                 MIXED | (mixed.len() as u32 - 1)
             }
         });
         drop(bin);
         assert!(
-            GROUP_LANES * n_groups + n_analytic <= u32::MAX as usize,
+            GROUP_LANES * n_groups + n_singles <= u32::MAX as usize,
             "too many primitives"
         );
         // Second pass: the groups, in the same leaf order.
         let mut tris: Vec<TriangleGroup> = Vec::with_capacity(n_groups);
-        let mut refs: Vec<ShapeRef> = Vec::with_capacity(GROUP_LANES * n_groups + n_analytic);
-        let mut analytic = Vec::with_capacity(n_analytic);
+        let mut refs: Vec<ShapeRef> = Vec::with_capacity(GROUP_LANES * n_groups + n_singles);
+        let mut singles = Vec::with_capacity(n_singles);
         for (first, n) in leaves {
             for &p in &order[first as usize..(first + n) as usize] {
                 let r = map.shape(p);
                 match r {
-                    ShapeRef::Triangle { mesh, tri } => {
+                    ShapeRef::Triangle { mesh, tri } if grouped(p) => {
                         let lane = refs.len() % GROUP_LANES;
                         if lane == 0 {
                             tris.push(TriangleGroup::EMPTY);
@@ -230,7 +235,7 @@ impl Accel {
                             .set(lane, shapes.meshes[mesh as usize].vertices(tri as usize));
                         refs.push(r);
                     }
-                    ShapeRef::Analytic(i) => analytic.push(i),
+                    _ => singles.push(r),
                 }
             }
             // Pad the last group with an arbitrary shape (a padding slot is never hit).
@@ -238,13 +243,13 @@ impl Accel {
                 refs.push(map.shape(0));
             }
         }
-        debug_assert_eq!((tris.len(), analytic.len()), (n_groups, n_analytic));
-        refs.extend(analytic.iter().map(|&i| ShapeRef::Analytic(i)));
+        debug_assert_eq!((tris.len(), singles.len()), (n_groups, n_singles));
+        refs.extend_from_slice(&singles);
         Self {
             tree: Tree::Bvh4 {
                 bvh,
                 tris,
-                analytic,
+                singles,
                 mixed,
             },
             refs,
@@ -304,12 +309,12 @@ impl Accel {
                 Tree::Bvh4 {
                     bvh,
                     tris,
-                    analytic,
+                    singles,
                     mixed,
                 } => {
                     bvh.memory_bytes()
                         + size_of_val(&tris[..])
-                        + size_of_val(&analytic[..])
+                        + size_of_val(&singles[..])
                         + size_of_val(&mixed[..])
                 }
             }
@@ -337,9 +342,9 @@ impl Accel {
             Tree::Bvh4 {
                 bvh,
                 tris,
-                analytic,
+                singles,
                 mixed,
-            } => self.traverse_bvh4::<ANY>(bvh, tris, analytic, mixed, shapes, ray, t_max),
+            } => self.traverse_bvh4::<ANY>(bvh, tris, singles, mixed, shapes, ray, t_max),
         }
     }
 
@@ -349,7 +354,7 @@ impl Accel {
         &self,
         bvh: &Bvh4,
         tris: &[TriangleGroup],
-        analytic: &[u32],
+        singles: &[ShapeRef],
         mixed: &[MixedLeaf],
         shapes: &Shapes,
         ray: &Ray,
@@ -357,7 +362,7 @@ impl Accel {
     ) -> Option<Hit> {
         let leaves = Leaves {
             tris,
-            analytic,
+            singles,
             mixed,
             shapes,
         };
@@ -407,10 +412,14 @@ impl Accel {
                     let start = n.offset as usize;
                     for i in start..start + n.count as usize {
                         let hit = match prims[i] {
-                            Prim::Tri([p0, p1, p2]) => tri_ray.intersect(p0, p1, p2, t_max),
-                            Prim::Analytic(s) => shapes.analytic[s as usize]
-                                .intersect(ray, t_max)
-                                .map(|t| (t, 0.0, 0.0)),
+                            Prim::Tri([p0, p1, p2]) => {
+                                tri_ray.intersect(p0, p1, p2, t_max).filter(|&(t, b1, b2)| {
+                                    shapes.alpha_passes(self.refs[i], ray, t, b1, b2)
+                                })
+                            }
+                            Prim::Analytic(s) => {
+                                analytic_hit(shapes, s, ray, t_max).map(|t| (t, 0.0, 0.0))
+                            }
                         };
                         if let Some((t, b1, b2)) = hit {
                             if ANY {
@@ -452,7 +461,7 @@ impl Accel {
 /// What the BVH4's leaf payloads point at.
 struct Leaves<'a> {
     tris: &'a [TriangleGroup],
-    analytic: &'a [u32],
+    singles: &'a [ShapeRef],
     mixed: &'a [MixedLeaf],
     shapes: &'a Shapes,
 }
@@ -475,11 +484,11 @@ impl Leaves<'_> {
                 let n = (payload & (MAX_GROUPS as u32 - 1)) as usize + 1;
                 return test_groups::<ANY>(tri_ray, self.tris, first, n, t_max, best);
             }
-            // Analytic shapes are rare: their leaves take this slower, out-of-line path.
+            // Single primitives are rare: their leaves take this slower, out-of-line path.
             mixed_leaf::<ANY>(
                 tri_ray,
                 self.tris,
-                self.analytic,
+                self.singles,
                 &self.mixed[(payload & !MIXED) as usize],
                 self.shapes,
                 ray,
@@ -513,13 +522,13 @@ fn test_groups<const ANY: bool>(
     false
 }
 
-/// Tests a leaf that holds analytic shapes (see `test_groups`).
+/// Tests a leaf that holds single primitives (see `test_groups`).
 #[allow(clippy::too_many_arguments)]
 #[inline(never)]
 fn mixed_leaf<const ANY: bool>(
     tri_ray: &WatertightRayGroup,
     tris: &[TriangleGroup],
-    analytic: &[u32],
+    singles: &[ShapeRef],
     m: &MixedLeaf,
     shapes: &Shapes,
     ray: &Ray,
@@ -536,20 +545,52 @@ fn mixed_leaf<const ANY: bool>(
     ) {
         return true;
     }
-    let first = m.first_analytic as usize;
-    for (j, &s) in analytic[first..first + m.analytic as usize]
+    let first = m.first_single as usize;
+    let mut scalar_ray = None;
+    for (j, &r) in singles[first..first + m.singles as usize]
         .iter()
         .enumerate()
     {
-        if let Some(t) = shapes.analytic[s as usize].intersect(ray, *t_max) {
+        let hit = match r {
+            ShapeRef::Analytic(s) => analytic_hit(shapes, s, ray, *t_max).map(|t| (t, 0.0, 0.0)),
+            ShapeRef::Triangle { mesh, tri } => {
+                let [p0, p1, p2] = shapes.meshes[mesh as usize].vertices(tri as usize);
+                scalar_ray
+                    .get_or_insert_with(|| WatertightRay::new(ray.o, ray.d))
+                    .intersect(p0, p1, p2, *t_max)
+                    .filter(|&(t, b1, b2)| shapes.alpha_passes(r, ray, t, b1, b2))
+            }
+        };
+        if let Some((t, b1, b2)) = hit {
             *t_max = t;
-            *best = Some((GROUP_LANES * tris.len() + first + j, 0.0, 0.0));
+            *best = Some((GROUP_LANES * tris.len() + first + j, b1, b2));
             if ANY {
                 return true;
             }
         }
     }
     false
+}
+
+/// The first hit on analytic shape `s` in (0, t_max) that passes its alpha test. A
+/// masked hit lets the ray go on to the shape's farther hit, tested by a hash of the
+/// ray from the masked point (pbrt-v4 traces a new ray from there).
+#[inline]
+fn analytic_hit(shapes: &Shapes, s: u32, ray: &Ray, t_max: f32) -> Option<f32> {
+    let shape = &shapes.analytic[s as usize];
+    let t = shape.intersect(ray, t_max)?;
+    let r = ShapeRef::Analytic(s);
+    if shapes.alpha(r).is_none() || shapes.alpha_passes(r, ray, t, 0.0, 0.0) {
+        return Some(t);
+    }
+    let t2 = shape.intersect_after(ray, t, t_max)?;
+    let from = Ray {
+        o: ray.at(t),
+        ..*ray
+    };
+    shapes
+        .alpha_passes(r, &from, t2 - t, 0.0, 0.0)
+        .then_some(t2)
 }
 
 /// The accelerator's primitive indices: the triangles of each mesh in turn, then the
@@ -606,6 +647,8 @@ mod tests {
     use crate::geometry::Transform;
     use crate::sampling::Pcg32;
     use crate::shape::{Analytic, Cylinder, Disk, Sphere, TriangleMesh};
+    use crate::texture::FloatTexture;
+    use std::sync::Arc;
 
     /// The BVH must return the same closest hit as testing every primitive.
     #[test]
@@ -994,5 +1037,140 @@ mod tests {
             assert!(accel.occluded(&stack, &ray, 6.0));
             assert!(!accel.occluded(&stack, &ray, 5.0));
         }
+    }
+
+    /// With alpha masks on some meshes and analytic shapes, the BVH4 (which tests the
+    /// masked triangles one at a time) and the binary BVH agree bit for bit, closest
+    /// and any hit, and both agree with testing every primitive with its alpha test.
+    #[test]
+    fn alpha_masked_shapes_match_across_hierarchies() {
+        let mut r = Pcg32::new(5, 17);
+        let mut shapes = random_scene(&mut r, 600, 12);
+        let more = random_scene(&mut r, 600, 0);
+        shapes.meshes.extend(more.meshes);
+        let half = Arc::new(FloatTexture::Constant(0.5));
+        shapes.set_alpha(ShapeRef::Triangle { mesh: 1, tri: 0 }, half.clone());
+        for i in (0..12).step_by(3) {
+            shapes.set_alpha(ShapeRef::Analytic(i), half.clone());
+        }
+        let (a2, a4) = (
+            Accel::build_with(&shapes, AccelKind::Bvh2),
+            Accel::build_with(&shapes, AccelKind::Bvh4),
+        );
+        let key =
+            |h: Option<Hit>| h.map(|h| (h.t.to_bits(), h.shape, h.b1.to_bits(), h.b2.to_bits()));
+        let mut masked_hits = 0;
+        for i in 0..6000 {
+            let o = Vec3::new(r.uniform(), r.uniform(), r.uniform()) * 8.0 - 4.0;
+            let d = (Vec3::new(r.uniform(), r.uniform(), r.uniform()) * 2.0 - 1.0).normalize();
+            let ray = Ray::new(o, d);
+            let t_max = if i % 2 == 0 {
+                f32::INFINITY
+            } else {
+                6.0 * r.uniform()
+            };
+            let h4 = a4.intersect(&shapes, &ray, t_max);
+            assert_eq!(key(h4), key(a2.intersect(&shapes, &ray, t_max)), "ray {i}");
+            let want = brute_force_alpha(&shapes, &ray, t_max);
+            assert_eq!(h4.map(|h| (h.t, h.shape)), want, "ray {i}");
+            if let Some(h) = h4 {
+                if shapes.alpha(h.shape).is_some() {
+                    masked_hits += 1;
+                }
+            }
+            let occluded = a4.occluded(&shapes, &ray, t_max);
+            assert_eq!(occluded, a2.occluded(&shapes, &ray, t_max), "ray {i}");
+            assert_eq!(occluded, want.is_some(), "ray {i}");
+        }
+        assert!(masked_hits > 100, "{masked_hits}");
+    }
+
+    /// `brute_force` with each hit's alpha test, an analytic shape's masked hit going on
+    /// to its farther one.
+    fn brute_force_alpha(shapes: &Shapes, ray: &Ray, t_max: f32) -> Option<(f32, ShapeRef)> {
+        let tri_ray = WatertightRay::new(ray.o, ray.d);
+        let mut want: Option<(f32, ShapeRef)> = None;
+        for (m, mesh) in shapes.meshes.iter().enumerate() {
+            for t in 0..mesh.triangle_count() {
+                let s = ShapeRef::Triangle {
+                    mesh: m as u32,
+                    tri: t as u32,
+                };
+                let [a, b, c] = mesh.vertices(t);
+                if let Some((tt, b1, b2)) = tri_ray.intersect(a, b, c, want.map_or(t_max, |w| w.0))
+                {
+                    if shapes.alpha_passes(s, ray, tt, b1, b2) {
+                        want = Some((tt, s));
+                    }
+                }
+            }
+        }
+        for i in 0..shapes.analytic.len() {
+            if let Some(ts) = analytic_hit(shapes, i as u32, ray, want.map_or(t_max, |w| w.0)) {
+                want = Some((ts, ShapeRef::Analytic(i as u32)));
+            }
+        }
+        want
+    }
+
+    /// pbrt-v4's stochastic alpha: a triangle of constant alpha 0.4 stops 40 % of the
+    /// rays through it (binomial over n = 20000 rays: standard deviation 0.0035; the
+    /// bound is 4 of them), alpha 0 none, and the same ray always gets the same answer.
+    /// A sphere of alpha 0.5 shows its front half to 50 % of the rays through its centre
+    /// and its back half to another 25 % (the masked front's second test is independent
+    /// of the first, as pbrt-v4's new ray from the masked point).
+    #[test]
+    fn constant_alpha_passes_that_fraction_of_rays() {
+        let mut shapes = Shapes::default();
+        shapes.meshes.push(TriangleMesh::new(
+            &Transform::IDENTITY,
+            vec![0, 1, 2],
+            vec![
+                Vec3::new(-10.0, -10.0, 0.0),
+                Vec3::new(10.0, -10.0, 0.0),
+                Vec3::new(0.0, 10.0, 0.0),
+            ],
+            vec![],
+            vec![],
+            false,
+        ));
+        shapes.analytic.push(Analytic::Sphere(Sphere::new(
+            Transform::translate(Vec3::new(0.0, 0.0, 5.0)),
+            1.0,
+            false,
+        )));
+        let tri = ShapeRef::Triangle { mesh: 0, tri: 0 };
+        let sphere = ShapeRef::Analytic(0);
+        shapes.set_alpha(tri, Arc::new(FloatTexture::Constant(0.4)));
+        shapes.set_alpha(sphere, Arc::new(FloatTexture::Constant(0.5)));
+        let accel = Accel::build(&shapes);
+        let mut r = Pcg32::new(3, 3);
+        let n = 20000;
+        let (mut tri_hits, mut front, mut back) = (0, 0, 0);
+        for _ in 0..n {
+            let o = Vec3::new(r.uniform() - 0.5, r.uniform() - 0.5, -1.0);
+            let ray = Ray::new(o, Vec3::Z);
+            let h = accel.intersect(&shapes, &ray, 2.0);
+            assert_eq!(h.is_some(), accel.occluded(&shapes, &ray, 2.0));
+            let again = accel.intersect(&shapes, &ray, 2.0);
+            assert_eq!(h.map(|h| h.t), again.map(|h| h.t));
+            tri_hits += h.is_some() as u32;
+            let ray = Ray::new(o + Vec3::new(0.0, 0.0, 2.0), Vec3::Z);
+            match accel.intersect(&shapes, &ray, f32::INFINITY) {
+                Some(h) if h.t < 4.0 => front += 1,
+                Some(_) => back += 1,
+                None => {}
+            }
+        }
+        let frac = |k: u32| k as f64 / n as f64;
+        assert!((frac(tri_hits) - 0.4).abs() < 0.014, "{}", frac(tri_hits));
+        // Binomial standard deviations: 0.0035 for 0.5 and 0.0031 for 0.25.
+        assert!((frac(front) - 0.5).abs() < 0.014, "{}", frac(front));
+        assert!((frac(back) - 0.25).abs() < 0.0124, "{}", frac(back));
+        shapes.set_alpha(tri, Arc::new(FloatTexture::Constant(0.0)));
+        let accel = Accel::build(&shapes);
+        let ray = Ray::new(Vec3::new(0.1, 0.2, -1.0), Vec3::Z);
+        assert!(accel.intersect(&shapes, &ray, 2.0).is_none());
+        assert!(!accel.occluded(&shapes, &ray, 2.0));
     }
 }

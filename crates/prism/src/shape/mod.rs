@@ -22,9 +22,12 @@ pub use sphere::Sphere;
 pub use triangle::{TriangleMesh, WatertightRay};
 
 use crate::geometry::{Bounds3, Ray};
+use crate::sampling::rng::hash;
 use crate::sampling::{spherical, warp};
+use crate::texture::{FloatTexture, TextureEvalContext};
 use glam::{Vec2, Vec3};
 use std::f32::consts::PI;
+use std::sync::Arc;
 
 /// Local geometry at a surface point, in world space.
 #[derive(Clone, Copy, Debug)]
@@ -208,6 +211,16 @@ impl Analytic {
         }
     }
 
+    /// The next hit in (t_min, t_max), for a ray that passed through an alpha-masked
+    /// hit at `t_min` (a disk has only one).
+    pub fn intersect_after(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<f32> {
+        match self {
+            Analytic::Sphere(s) => s.intersect_after(ray, t_min, t_max),
+            Analytic::Disk(_) => None,
+            Analytic::Cylinder(s) => s.intersect_after(ray, t_min, t_max),
+        }
+    }
+
     /// Surface data at a world point found by `intersect`.
     pub fn surface(&self, p_world: Vec3) -> SurfaceHit {
         match self {
@@ -288,9 +301,68 @@ pub enum ShapeRef {
 pub struct Shapes {
     pub meshes: Vec<TriangleMesh>,
     pub analytic: Vec<Analytic>,
+    /// Alpha cut-outs (pbrt-v4's shape `"alpha"`), per mesh; shorter than `meshes` when
+    /// the last meshes have none.
+    pub mesh_alpha: Vec<Option<Arc<FloatTexture>>>,
+    /// Alpha cut-outs per analytic shape, as `mesh_alpha`.
+    pub analytic_alpha: Vec<Option<Arc<FloatTexture>>>,
 }
 
 impl Shapes {
+    /// The alpha texture of `s`, if it has one.
+    #[inline]
+    pub fn alpha(&self, s: ShapeRef) -> Option<&FloatTexture> {
+        let a = match s {
+            ShapeRef::Triangle { mesh, .. } => self.mesh_alpha.get(mesh as usize),
+            ShapeRef::Analytic(i) => self.analytic_alpha.get(i as usize),
+        };
+        a.and_then(|a| a.as_deref())
+    }
+
+    /// Gives shape `s` (all of a mesh's triangles) the alpha texture `alpha`.
+    pub fn set_alpha(&mut self, s: ShapeRef, alpha: Arc<FloatTexture>) {
+        let (v, i) = match s {
+            ShapeRef::Triangle { mesh, .. } => (&mut self.mesh_alpha, mesh as usize),
+            ShapeRef::Analytic(i) => (&mut self.analytic_alpha, i as usize),
+        };
+        if v.len() <= i {
+            v.resize(i + 1, None);
+        }
+        v[i] = Some(alpha);
+    }
+
+    /// pbrt-v4's stochastic alpha test (`GeometricPrimitive::Intersect`) of a hit of
+    /// `ray` on `s` at distance `t` (barycentrics `b1`, `b2` for a triangle): true if
+    /// the hit stands. Where the alpha `a` is below 1 the hit stands with probability
+    /// `a`, decided by a hash of the ray, so that the same ray always gets the same
+    /// answer (and the image does not depend on the thread count).
+    pub fn alpha_passes(&self, s: ShapeRef, ray: &Ray, t: f32, b1: f32, b2: f32) -> bool {
+        let Some(alpha) = self.alpha(s) else {
+            return true;
+        };
+        let hit = match s {
+            ShapeRef::Triangle { mesh, tri } => {
+                self.meshes[mesh as usize].surface(tri as usize, b1, b2)
+            }
+            ShapeRef::Analytic(i) => self.analytic[i as usize].surface(ray.o + ray.d * t),
+        };
+        let a = alpha.evaluate(&TextureEvalContext {
+            p: hit.p,
+            n: hit.n,
+            uv: hit.uv,
+        });
+        if a >= 1.0 {
+            return true;
+        }
+        let u = if a == 0.0 {
+            1.0
+        } else {
+            let (o, d) = (ray.o, ray.d);
+            let words = [o.x, o.y, o.z, d.x, d.y, d.z].map(|x| x.to_bits() as u64);
+            (hash(&words) >> 40) as f32 * (1.0 / (1u64 << 24) as f32)
+        };
+        u <= a
+    }
     pub fn bounds(&self, s: ShapeRef) -> Bounds3 {
         match s {
             ShapeRef::Triangle { mesh, tri } => self.meshes[mesh as usize].bounds(tri as usize),

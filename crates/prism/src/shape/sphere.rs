@@ -102,6 +102,13 @@ impl Sphere {
     /// nearer root unless it is clipped away, then the farther (pbrt-v4's test).
     #[inline]
     pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<f32> {
+        self.intersect_after(ray, 0.0, t_max)
+    }
+
+    /// Nearest hit distance in (t_min, t_max): the farther root where the nearer is
+    /// not past `t_min` (the next hit after an alpha-masked one).
+    #[inline]
+    pub fn intersect_after(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<f32> {
         let inv = self.world_from_object.inverse();
         let o = inv.point(ray.o);
         let d = inv.vector(ray.d);
@@ -134,7 +141,7 @@ impl Sphere {
             std::mem::swap(&mut t0, &mut t1);
         }
         for t in [t0, t1] {
-            if t <= 0.0 {
+            if t <= t_min {
                 continue;
             }
             if t >= t_max {

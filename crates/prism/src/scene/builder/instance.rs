@@ -163,6 +163,11 @@ impl Builder {
     }
 
     /// A deforming mesh: a prototype of its own, used once without a transform.
+    /// The number of prototypes (objects, moving shapes and deforming meshes) so far.
+    pub(super) fn prototype_count(&self) -> usize {
+        self.objects.prototypes.len()
+    }
+
     pub(super) fn add_deforming(&mut self, mesh: DeformingMesh, info: ShapeInfo) {
         let index = self.objects.prototypes.len() as u32;
         self.objects

@@ -4,6 +4,7 @@ use super::*;
 use crate::shape::obj::read_obj;
 use crate::shape::ply::read_ply;
 use crate::shape::{bilinear, Analytic, Cylinder, DeformingMesh, Disk};
+use crate::texture::FloatTexture;
 
 /// An error unless `value` is positive (and finite).
 fn positive(value: f32, what: &str, loc: &Loc) -> SceneResult<()> {
@@ -44,19 +45,50 @@ impl Builder {
         }
     }
 
-    /// A shape under the CTM's first keyframe.
+    /// A shape under the CTM's first keyframe, with its alpha cut-out (pbrt-v4's
+    /// `"float alpha"` or `"texture alpha"`, 1 by default: a constant of 1 or more
+    /// masks nothing and is dropped, as pbrt-v4 does).
     pub(super) fn static_shape(
         &mut self,
         class: &str,
         params: ParamSet,
         loc: &Loc,
     ) -> SceneResult<()> {
-        if params.has("alpha") {
-            return Err(self.unsupported(
-                &params.loc_of("alpha").unwrap_or(loc.clone()),
-                "alpha cut-outs",
-            ));
+        let alpha = match self.float_tex(&params, "alpha", 1.0)? {
+            FloatTexture::Constant(a) if a >= 1.0 => None,
+            t => Some(Arc::new(t)),
+        };
+        let Some(alpha) = alpha else {
+            return self.unmasked_shape(class, params, loc);
+        };
+        let at = params.loc_of("alpha").unwrap_or(loc.clone());
+        if self.gs.area_light.is_some() {
+            return Err(self.unsupported(&at, "an alpha cut-out on an area light"));
         }
+        let (meshes, analytic, deforming) = (
+            self.shapes.meshes.len(),
+            self.shapes.analytic.len(),
+            self.prototype_count(),
+        );
+        self.unmasked_shape(class, params, loc)?;
+        if self.prototype_count() != deforming {
+            return Err(self.unsupported(&at, "an alpha cut-out on a deforming mesh"));
+        }
+        for mesh in meshes..self.shapes.meshes.len() {
+            let s = ShapeRef::Triangle {
+                mesh: mesh as u32,
+                tri: 0,
+            };
+            self.shapes.set_alpha(s, alpha.clone());
+        }
+        for i in analytic..self.shapes.analytic.len() {
+            self.shapes
+                .set_alpha(ShapeRef::Analytic(i as u32), alpha.clone());
+        }
+        Ok(())
+    }
+
+    fn unmasked_shape(&mut self, class: &str, params: ParamSet, loc: &Loc) -> SceneResult<()> {
         match class {
             "trianglemesh" => {
                 let p = params.get_point3s("P")?;
