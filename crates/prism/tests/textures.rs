@@ -574,19 +574,20 @@ fn normal_map_errors_and_mix_materials() {
         "{e}"
     );
     for m in [
+        "Material \"interface\" \"float displacement\" 0.1",
         "Material \"interface\" \"string normalmap\" \"n.png\"",
         "MakeNamedMaterial \"a\" \"string type\" \"diffuse\"\n\
          Material \"mix\" \"string materials\" [\"a\" \"a\"] \"string normalmap\" \"n.png\"",
     ] {
         let e = err(m, &d);
-        assert!(e.contains("normalmap"), "{e}");
+        assert!(e.contains("normalmap") || e.contains("displacement"), "{e}");
     }
     let l = world(
         &format!("Material \"coateddiffuse\" \"string normalmap\" \"n.png\"\n{TRI}"),
         &d,
     );
     let m = &l.scene.materials[l.scene.mesh_info[0].material as usize];
-    let Material::NormalMapped(nm) = m else {
+    let Material::Perturbed(nm) = m else {
         panic!("normal-mapped expected, got {m:?}")
     };
     assert!(
@@ -595,4 +596,96 @@ fn normal_map_errors_and_mix_materials() {
         nm.base
     );
     std::fs::remove_dir_all(&d).unwrap();
+}
+
+/// Writes an 8-bit grey PNG of `w` x `h` pixels (row-major from the top).
+fn grey_png(dir: &Path, name: &str, w: u32, h: u32, bytes: &[u8]) {
+    image::save_buffer_with_format(
+        dir.join(name),
+        bytes,
+        w,
+        h,
+        image::ColorType::L8,
+        image::ImageFormat::Png,
+    )
+    .unwrap();
+}
+
+/// pbrt-v4's bump map (`"texture displacement"`): the quad of `normal_mapped_quad`
+/// (u = (x + 1) / 2 over the view, so dp/du = (2, 0, 0)) displaced by 0.1 times a
+/// 2 x 1 image of 0 and 1, bilinear: between the texel centres (u from 1/4 to 3/4) the
+/// displacement is 0.2 u + const, a slope of 0.1 in x, so the bumped normal is
+/// (-0.1, 0, 1) / |.|, and with the light 45 degrees over +x each pixel over the
+/// unbumped render is 0.9 / sqrt(1.01) (same seed; float rounding and the forward
+/// difference of a linear function: 1e-3). A 1 x 2 image with 1 on top (v = 1) gives
+/// (0, -0.1, 1) / |.| under the light over +y. Only pixel columns (or rows) 5-10, whose
+/// footprints lie between the texel centres, are checked.
+#[test]
+fn bump_map_tilts_the_normal_by_the_displacement_slope() {
+    let d = dir("bump");
+    grey_png(&d, "du.png", 2, 1, &[0, 255]);
+    grey_png(&d, "dv.png", 1, 2, &[255, 0]);
+    let want = 0.9 / 1.01f32.sqrt();
+    for (file, from, along_x) in [
+        ("du.png", [1.0, 0.0, 1.0], true),
+        ("dv.png", [0.0, 1.0, 1.0], false),
+    ] {
+        let tex = format!(
+            "Texture \"b\" \"float\" \"imagemap\" \"string filename\" \"{file}\" \
+             \"string encoding\" \"linear\" \"string wrap\" \"clamp\" \"float scale\" 0.1"
+        );
+        let (plain, w) = bumped_quad(&d, from, &tex, "");
+        let (bumped, _) = bumped_quad(&d, from, &tex, r#""texture displacement" "b""#);
+        let mut checked = 0;
+        for (i, (p, b)) in plain.iter().zip(&bumped).enumerate() {
+            let k = if along_x { i % w } else { i / w };
+            if !(5..=10).contains(&k) {
+                continue;
+            }
+            for c in 0..3 {
+                let got = b[c] / p[c];
+                assert!(
+                    (got - want).abs() < 1e-3,
+                    "{file}, pixel {i}, channel {c}: {got} over the plain quad, want {want}"
+                );
+            }
+            checked += 1;
+        }
+        assert_eq!(checked, 6 * 16);
+    }
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+/// `normal_mapped_quad` over the view's square exactly (uv (0, 0) to (1, 1)), with a
+/// texture declaration before the material.
+fn bumped_quad(d: &Path, from: [f32; 3], texture: &str, bump: &str) -> (Vec<[f32; 3]>, usize) {
+    let src = format!(
+        r#"
+LookAt 0 0 5  0 0 0  0 1 0
+Camera "orthographic"
+Film "rgb" "integer xresolution" 16 "integer yresolution" 16
+PixelFilter "box"
+Sampler "independent" "integer pixelsamples" 4
+Integrator "path" "integer maxdepth" 1
+WorldBegin
+LightSource "distant" "point3 from" [{} {} {}] "point3 to" [0 0 0] "blackbody L" 5000
+{texture}
+Material "diffuse" "rgb reflectance" [1 1 1] {bump}
+Shape "trianglemesh" "integer indices" [0 1 2 0 2 3]
+  "point3 P" [-1 -1 0  1 -1 0  1 1 0  -1 1 0]
+  "point2 uv" [0 0  1 0  1 1  0 1]
+"#,
+        from[0], from[1], from[2]
+    );
+    let scene = load_str(&src, FILE, d, LoadOptions::default())
+        .unwrap_or_else(|e| panic!("{e}"))
+        .scene;
+    let opts = RenderOptions {
+        spp: scene.settings.spp,
+        seed: 11,
+        time_limit: None,
+    };
+    let (film, stats) = render(&scene, &opts, &|_, _| {}, &AtomicBool::new(false));
+    assert_eq!(stats.non_finite, 0);
+    (film.to_rgb(1.0), film.width as usize)
 }

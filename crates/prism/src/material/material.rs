@@ -12,7 +12,7 @@ use super::{
 };
 use crate::geometry::Frame;
 use crate::sampling::rng::hash;
-use crate::shape::SurfaceHit;
+use crate::shape::{Differentials, SurfaceHit};
 use crate::spectrum::{SampledSpectrum, SampledWavelengths, Spectrum};
 use crate::texture::{FloatTexture, ImageLookup, SpectrumTexture, TextureEvalContext};
 use glam::{Vec2, Vec3};
@@ -204,50 +204,98 @@ pub enum Material {
     CoatedDiffuse(Box<CoatedDiffuse>),
     CoatedConductor(Box<CoatedConductor>),
     Mix(Box<MixMaterial>),
-    /// A material whose shading normal comes from a tangent-space normal map.
-    NormalMapped(Box<NormalMapped>),
+    /// A material whose shading normal comes from a normal map or a bump map.
+    Perturbed(Box<Perturbed>),
     /// A boundary that does not scatter light (media boundaries).
     Interface,
 }
 
-/// pbrt-v4's `"string normalmap"`: an RGB image (read as linear values) of shading
-/// normals in the tangent frame of (dp/du, n), each channel mapped from [0, 1] to
-/// [-1, 1]; the BxDF is `base`'s.
+/// A material whose shading normal is perturbed; the BxDF is `base`'s.
 #[derive(Clone, Debug, PartialEq)]
-pub struct NormalMapped {
+pub struct Perturbed {
     /// Neither a mix nor an interface (the builder wraps only scattering materials).
     pub base: Material,
-    /// The image at (u, 1 - v), bilinear, repeating, as pbrt-v4's `NormalMap` reads it.
-    pub map: ImageLookup,
+    pub by: Perturbation,
 }
 
-impl NormalMapped {
-    /// The shading normal and tangent at `hit` (pbrt-v4 `NormalMap` followed by
-    /// `SetShadingGeometry`): the mapped normal in the frame whose x axis is dp/du made
-    /// orthogonal to the shading normal, the tangent made orthogonal to the mapped
-    /// normal, and the normal turned to the geometric normal's side. A map texel of no
-    /// direction (all channels 0.5) keeps the surface's own frame.
+/// What perturbs the shading normal (pbrt-v4 takes the normal map where a material has
+/// both).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Perturbation {
+    /// pbrt-v4's `"string normalmap"`: an RGB image (read as linear values) of shading
+    /// normals in the tangent frame of (dp/du, n), each channel mapped from [0, 1] to
+    /// [-1, 1]; looked up at (u, 1 - v), bilinear, repeating, as pbrt-v4's `NormalMap`.
+    NormalMap(ImageLookup),
+    /// pbrt-v4's `"float displacement"` / `"texture displacement"`: the surface moved
+    /// along its shading normal by the texture's value (`BumpMap`).
+    Bump(FloatTexture),
+}
+
+/// pbrt-v4's shift for the bump map's finite differences where the ray has no
+/// differentials (prism's never do).
+const BUMP_DELTA: f32 = 0.0005;
+
+impl Perturbed {
+    /// The shading normal and tangent at `hit` (pbrt-v4 `NormalMap` or `BumpMap`
+    /// followed by `SetShadingGeometry`); `differentials` gives the surface's
+    /// derivatives, which only a bump map needs.
     #[inline]
-    pub fn shading_frame(&self, hit: &SurfaceHit) -> (Vec3, Vec3) {
-        let ctx = TextureEvalContext {
-            p: hit.p,
-            n: hit.n,
-            uv: hit.uv,
-        };
-        let c = self.map.rgb(&ctx);
-        let local = (Vec3::from_array(c) * 2.0 - Vec3::ONE).normalize_or_zero();
-        let frame = Frame::from_xz(hit.dpdu, hit.ns);
-        let ns = frame.from_local(local).normalize_or_zero();
-        if ns == Vec3::ZERO {
-            return (hit.ns, hit.dpdu);
+    pub fn shading_frame(
+        &self,
+        hit: &SurfaceHit,
+        differentials: impl FnOnce() -> Differentials,
+    ) -> (Vec3, Vec3) {
+        match &self.by {
+            Perturbation::NormalMap(map) => normal_map_frame(map, hit),
+            Perturbation::Bump(displacement) => bump_frame(displacement, hit, &differentials()),
         }
-        let dpdu = (hit.dpdu - ns * hit.dpdu.dot(ns)).normalize_or_zero();
-        let ns = if ns.dot(hit.n) < 0.0 { -ns } else { ns };
-        if dpdu == Vec3::ZERO {
-            return (ns, Frame::from_z(ns).x);
-        }
-        (ns, dpdu)
     }
+}
+
+/// pbrt-v4's `BumpMap`: the displaced surface p + d(u, v) n_s has the tangents
+/// dp/du + (dd/du) n_s + d dn/du (and so for v), dd/du by a forward difference of
+/// `BUMP_DELTA`; its normal is their cross product, turned to the geometric normal's
+/// side. A degenerate result keeps the surface's frame.
+fn bump_frame(displacement: &FloatTexture, hit: &SurfaceHit, d: &Differentials) -> (Vec3, Vec3) {
+    let at = |p: Vec3, uv: Vec2| displacement.evaluate(&TextureEvalContext { p, n: hit.n, uv });
+    let h = BUMP_DELTA;
+    let u_displace = at(hit.p + d.dpdu * h, hit.uv + Vec2::new(h, 0.0));
+    let v_displace = at(hit.p + d.dpdv * h, hit.uv + Vec2::new(0.0, h));
+    let displace = at(hit.p, hit.uv);
+    let dpdu = d.dpdu + hit.ns * ((u_displace - displace) / h) + d.dndu * displace;
+    let dpdv = d.dpdv + hit.ns * ((v_displace - displace) / h) + d.dndv * displace;
+    let ns = dpdu.cross(dpdv).normalize_or_zero();
+    if ns == Vec3::ZERO || !ns.is_finite() {
+        return (hit.ns, hit.dpdu);
+    }
+    let ns = if ns.dot(hit.n) < 0.0 { -ns } else { ns };
+    (ns, dpdu)
+}
+
+/// pbrt-v4's `NormalMap`: the mapped normal in the frame whose x axis is dp/du made
+/// orthogonal to the shading normal, the tangent made orthogonal to the mapped normal,
+/// and the normal turned to the geometric normal's side. A map texel of no direction
+/// (all channels 0.5) keeps the surface's own frame.
+#[inline]
+fn normal_map_frame(map: &ImageLookup, hit: &SurfaceHit) -> (Vec3, Vec3) {
+    let ctx = TextureEvalContext {
+        p: hit.p,
+        n: hit.n,
+        uv: hit.uv,
+    };
+    let c = map.rgb(&ctx);
+    let local = (Vec3::from_array(c) * 2.0 - Vec3::ONE).normalize_or_zero();
+    let frame = Frame::from_xz(hit.dpdu, hit.ns);
+    let ns = frame.from_local(local).normalize_or_zero();
+    if ns == Vec3::ZERO {
+        return (hit.ns, hit.dpdu);
+    }
+    let dpdu = (hit.dpdu - ns * hit.dpdu.dot(ns)).normalize_or_zero();
+    let ns = if ns.dot(hit.n) < 0.0 { -ns } else { ns };
+    if dpdu == Vec3::ZERO {
+        return (ns, Frame::from_z(ns).x);
+    }
+    (ns, dpdu)
 }
 
 /// pbrt's convention: an index of refraction of 0 means none (vacuum).
@@ -280,7 +328,7 @@ impl Material {
         lambda: &mut SampledWavelengths,
     ) -> Option<Bxdf> {
         let mut m = self.resolve(ctx);
-        if let Material::NormalMapped(n) = m {
+        if let Material::Perturbed(n) = m {
             m = &n.base;
         }
         match m {
@@ -306,11 +354,16 @@ impl Material {
     }
 
     /// The shading normal and tangent a resolved material's BSDF is placed by: the
-    /// surface's own, or a normal map's.
+    /// surface's own, or a normal or bump map's (which asks for the surface's
+    /// `differentials`).
     #[inline(always)]
-    pub fn shading_frame(&self, hit: &SurfaceHit) -> (Vec3, Vec3) {
+    pub fn shading_frame(
+        &self,
+        hit: &SurfaceHit,
+        differentials: impl FnOnce() -> Differentials,
+    ) -> (Vec3, Vec3) {
         match self {
-            Material::NormalMapped(m) => m.shading_frame(hit),
+            Material::Perturbed(m) => m.shading_frame(hit, differentials),
             _ => (hit.ns, hit.dpdu),
         }
     }
@@ -401,7 +454,7 @@ impl Material {
                 ))
             }
             Material::Mix(m) => return m.choose(ctx).bxdf(ctx, lambda),
-            Material::NormalMapped(m) => return m.base.bxdf(ctx, lambda),
+            Material::Perturbed(m) => return m.base.bxdf(ctx, lambda),
             Material::Interface => return None,
         })
     }
@@ -548,11 +601,11 @@ mod tests {
         assert_eq!(l, fresh);
     }
 
-    fn normal_mapped(texel: [f32; 3]) -> NormalMapped {
+    fn normal_mapped(texel: [f32; 3]) -> Perturbed {
         use crate::texture::{ImageFilter, TexImage, TextureMapping2D, WrapMode};
-        NormalMapped {
+        Perturbed {
             base: diffuse(0.5),
-            map: ImageLookup {
+            by: Perturbation::NormalMap(ImageLookup {
                 image: std::sync::Arc::new(TexImage {
                     width: 1,
                     height: 1,
@@ -567,8 +620,12 @@ mod tests {
                 wrap: WrapMode::Repeat,
                 scale: 1.0,
                 invert: false,
-            },
+            }),
         }
+    }
+
+    fn no_differentials() -> Differentials {
+        unreachable!("a normal map needs no differentials")
     }
 
     /// A tilted surface whose dp/du is not orthogonal to its shading normal.
@@ -592,20 +649,20 @@ mod tests {
     fn normal_map_frame() {
         let h = hit();
         let t = (h.dpdu - h.n * h.n.dot(h.dpdu)).normalize();
-        let (ns, dpdu) = normal_mapped([0.5, 0.5, 1.0]).shading_frame(&h);
+        let (ns, dpdu) = normal_mapped([0.5, 0.5, 1.0]).shading_frame(&h, no_differentials);
         assert!(ns.abs_diff_eq(h.n, 1e-6), "{ns}");
         assert!(dpdu.abs_diff_eq(t, 1e-6), "{dpdu}");
-        let (ns, dpdu) = normal_mapped([1.0, 0.5, 1.0]).shading_frame(&h);
+        let (ns, dpdu) = normal_mapped([1.0, 0.5, 1.0]).shading_frame(&h, no_differentials);
         assert!(ns.abs_diff_eq((t + h.n).normalize(), 1e-6), "{ns}");
         assert!(dpdu.dot(ns).abs() < 1e-6 && (dpdu.length() - 1.0).abs() < 1e-6);
-        let (ns, _) = normal_mapped([0.5, 1.0, 1.0]).shading_frame(&h);
+        let (ns, _) = normal_mapped([0.5, 1.0, 1.0]).shading_frame(&h, no_differentials);
         assert!(
             ns.abs_diff_eq((h.n.cross(t) + h.n).normalize(), 1e-6),
             "{ns}"
         );
-        let (ns, _) = normal_mapped([0.5, 0.5, 0.0]).shading_frame(&h);
+        let (ns, _) = normal_mapped([0.5, 0.5, 0.0]).shading_frame(&h, no_differentials);
         assert!(ns.abs_diff_eq(h.n, 1e-6), "{ns}");
-        let (ns, dpdu) = normal_mapped([0.5, 0.5, 0.5]).shading_frame(&h);
+        let (ns, dpdu) = normal_mapped([0.5, 0.5, 0.5]).shading_frame(&h, no_differentials);
         assert_eq!((ns, dpdu), (h.ns, h.dpdu));
     }
 }

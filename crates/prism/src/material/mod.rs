@@ -23,7 +23,7 @@ pub use fresnel::{fr_complex, fr_dielectric, reflect, refract};
 pub use layered::{CoatedConductorBxdf, CoatedDiffuseBxdf, LayeredBxdf};
 pub use material::{
     CoatedConductor, CoatedDiffuse, ConductorSpectra, LayerParams, Material, MaterialEvalContext,
-    MixMaterial, NormalMapped, Roughness,
+    MixMaterial, Perturbation, Perturbed, Roughness,
 };
 pub use microfacet::TrowbridgeReitz;
 pub use thin_dielectric::ThinDielectricBxdf;

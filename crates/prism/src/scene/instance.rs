@@ -12,10 +12,11 @@
 //! prototype of its own with one moving instance, and a deforming mesh is a prototype
 //! whose geometry itself moves. Static geometry outside instances pays nothing for them.
 
-use super::{surface_of, ShapeInfo, SurfaceInteraction};
+use super::{surface_of, DeferredHit, ShapeInfo, SurfaceInteraction};
 use crate::accel::{Accel, Bvh4, Hit};
 use crate::geometry::{AnimatedTransform, Bounds3, Ray, Transform};
-use crate::shape::{DeformingMesh, ShapeRef, Shapes};
+use crate::shape::{DeformingMesh, Differentials, ShapeRef, Shapes};
+use glam::Vec3;
 use std::sync::Arc;
 
 /// The geometry of an `ObjectBegin`/`ObjectEnd` block, in the space its shapes were
@@ -294,7 +295,29 @@ impl Instances {
             // Only the single-use prototypes of moving shapes carry area lights.
             area_light: light,
             media: info.media,
+            source: DeferredHit {
+                hit: *h,
+                instance: Some(instance),
+            },
         }
+    }
+
+    /// The shading differentials (in world space) of hit `h` on `instance` at world
+    /// point `p`, for a ray at `time`.
+    pub fn differentials(&self, instance: u32, h: &Hit, p: Vec3, time: f32) -> Differentials {
+        let inst = &self.instances[instance as usize];
+        let m = match &inst.motion {
+            Some(motion) => motion.at(time),
+            None => inst.world_from_instance,
+        };
+        let proto = &self.prototypes[inst.prototype as usize];
+        let d = match &proto.deforming {
+            Some((d, _)) => d.differentials(h.prim as usize, time, h.b1, h.b2),
+            None => proto
+                .shapes
+                .differentials(h.shape, h.b1, h.b2, m.inverse().point(p)),
+        };
+        d.transformed(&m)
     }
 }
 

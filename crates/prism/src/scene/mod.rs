@@ -17,7 +17,7 @@ use crate::light::{Light, PowerLightSampler, VolumeLight};
 use crate::material::Material;
 use crate::medium::{Medium, MediumId, MediumInterface, MediumModel};
 use crate::sampling::SamplerKind;
-use crate::shape::{ShapeRef, Shapes, SurfaceHit};
+use crate::shape::{Differentials, ShapeRef, Shapes, SurfaceHit};
 use glam::Vec3;
 use instance::Instances;
 use std::path::PathBuf;
@@ -131,6 +131,9 @@ pub struct SurfaceInteraction {
     pub area_light: Option<u32>,
     /// The media on both sides of the surface.
     pub media: MediumInterface,
+    /// The hit it was made from, for what only some materials need
+    /// ([`Scene::differentials`]).
+    pub source: DeferredHit,
 }
 
 impl RenderSettings {
@@ -327,6 +330,17 @@ impl Scene {
         }
     }
 
+    /// pbrt-v4's shading differentials (dp/du, dp/dv, dn/du, dn/dv, in world space) at
+    /// `si`, made by a ray at `time`: bump mapping needs them, so they are computed
+    /// only then.
+    pub fn differentials(&self, si: &SurfaceInteraction, time: f32) -> Differentials {
+        let h = &si.source.hit;
+        match si.source.instance {
+            None => self.shapes.differentials(h.shape, h.b1, h.b2, si.hit.p),
+            Some(i) => self.instances.differentials(i, h, si.hit.p, time),
+        }
+    }
+
     #[inline]
     pub fn occluded(&self, ray: &Ray, t_max: f32) -> bool {
         self.accel.occluded(&self.shapes, ray, t_max) || self.instances.occluded(ray, t_max)
@@ -341,6 +355,10 @@ impl Scene {
             material: info.material,
             area_light,
             media: info.media,
+            source: DeferredHit {
+                hit: *h,
+                instance: None,
+            },
         };
         // One construction per kind of shape, so the triangle's surface data goes from
         // registers to the result: merged with the analytic arm's first, it would land

@@ -2,7 +2,9 @@
 //! zmax`, `phi <= phimax` about the object-space z axis, normals facing away from the
 //! axis. Sampled uniformly by area (uniform in z and phi), as pbrt-v4.
 
-use super::{area_sample_to_solid_angle, azimuth, ShapeSample, SurfaceHit};
+use super::{
+    area_sample_to_solid_angle, azimuth, weingarten, Differentials, ShapeSample, SurfaceHit,
+};
 use crate::geometry::{Bounds3, Ray, Transform};
 use glam::{Vec2, Vec3};
 use std::f32::consts::PI;
@@ -140,6 +142,29 @@ impl Cylinder {
             uv,
             dpdu: self.world_from_object.vector(dpdu_obj),
         }
+    }
+
+    /// pbrt-v4's dp/du, dp/dv and (by the Weingarten equations, of the outward normal
+    /// whatever the orientation) dn/du, dn/dv at world point `p_world`.
+    pub fn differentials(&self, p_world: Vec3) -> Differentials {
+        let mut p = self.world_from_object.inverse().point(p_world);
+        let rho = (p.x * p.x + p.y * p.y).sqrt();
+        if rho > 0.0 {
+            p.x *= self.radius / rho;
+            p.y *= self.radius / rho;
+        }
+        let phi_max = self.phi_max;
+        let dpdu = Vec3::new(-phi_max * p.y, phi_max * p.x, 0.0);
+        let dpdv = Vec3::new(0.0, 0.0, self.z_max - self.z_min);
+        let d2pduu = -phi_max * phi_max * Vec3::new(p.x, p.y, 0.0);
+        let (dndu, dndv) = weingarten(dpdu, dpdv, d2pduu, Vec3::ZERO, Vec3::ZERO);
+        Differentials {
+            dpdu,
+            dpdv,
+            dndu,
+            dndv,
+        }
+        .transformed(&self.world_from_object)
     }
 
     /// The oriented world-space normal at object-space point `p_obj`.

@@ -13,7 +13,7 @@
 //! Shading uses the geometric normals of the interpolated triangle (a deforming mesh's
 //! per-vertex normals would have to deform too).
 
-use super::{SurfaceHit, TriangleMesh, WatertightRay};
+use super::{Differentials, SurfaceHit, TriangleMesh, WatertightRay};
 use crate::accel::Bvh4;
 use crate::geometry::{Bounds3, Ray};
 use glam::Vec3;
@@ -195,6 +195,12 @@ impl DeformingMesh {
     pub fn surface(&self, tri: usize, time: f32, b1: f32, b2: f32) -> SurfaceHit {
         self.mesh
             .surface_with_vertices(tri, self.vertices_at(tri, time), b1, b2)
+    }
+
+    /// The shading differentials at barycentrics (b1, b2) of triangle `tri` at `time`.
+    pub fn differentials(&self, tri: usize, time: f32, b1: f32, b2: f32) -> Differentials {
+        self.mesh
+            .differentials(tri, self.vertices_at(tri, time), b1, b2)
     }
 
     /// The triangle's area at `time`.

@@ -3,7 +3,7 @@
 //! area over the annular sector that exists (pbrt-v4 samples the whole disk, ignoring
 //! the inner radius and phimax; prism does not put samples where there is no surface).
 
-use super::{area_sample_to_solid_angle, azimuth, ShapeSample, SurfaceHit};
+use super::{area_sample_to_solid_angle, azimuth, Differentials, ShapeSample, SurfaceHit};
 use crate::geometry::{Bounds3, Frame, Ray, Transform};
 use crate::sampling::warp;
 use glam::{Vec2, Vec3};
@@ -113,6 +113,27 @@ impl Disk {
             uv,
             dpdu,
         }
+    }
+
+    /// pbrt-v4's dp/du and dp/dv at world point `p_world` (a flat disk's normal does not
+    /// change).
+    pub fn differentials(&self, p_world: Vec3) -> Differentials {
+        let mut p = self.world_from_object.inverse().point(p_world);
+        p.z = self.height;
+        let r_hit = (p.x * p.x + p.y * p.y).sqrt();
+        let dpdu = Vec3::new(-self.phi_max * p.y, self.phi_max * p.x, 0.0);
+        let dpdv = if r_hit > 0.0 {
+            Vec3::new(p.x, p.y, 0.0) * ((self.inner_radius - self.radius) / r_hit)
+        } else {
+            Vec3::ZERO
+        };
+        Differentials {
+            dpdu,
+            dpdv,
+            dndu: Vec3::ZERO,
+            dndv: Vec3::ZERO,
+        }
+        .transformed(&self.world_from_object)
     }
 
     /// A point uniformly distributed over the disk's area, with density 1 / area.

@@ -175,6 +175,51 @@ fn area_sample_to_solid_angle(p_ref: Vec3, s: ShapeSample) -> Option<ShapeSample
     (pdf.is_finite() && pdf > 0.0).then_some(ShapeSample { pdf, ..s })
 }
 
+/// pbrt-v4's shading geometry beyond the normal: the derivatives of the point and of
+/// the shading normal with respect to (u, v). Only bump mapping needs them, so they are
+/// computed on demand ([`crate::scene::Scene::differentials`]), not at every hit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Differentials {
+    pub dpdu: Vec3,
+    pub dpdv: Vec3,
+    pub dndu: Vec3,
+    pub dndv: Vec3,
+}
+
+impl Differentials {
+    /// The differentials under `m`: the point's as vectors, the normal's as normals
+    /// (pbrt-v4's `Transform` of a `SurfaceInteraction`).
+    pub fn transformed(&self, m: &crate::geometry::Transform) -> Self {
+        Self {
+            dpdu: m.vector(self.dpdu),
+            dpdv: m.vector(self.dpdv),
+            dndu: m.normal(self.dndu),
+            dndv: m.normal(self.dndv),
+        }
+    }
+}
+
+/// dn/du and dn/dv of a parametric surface by the Weingarten equations (pbrt-v4 6.2.3),
+/// from the first and second derivatives of the point; zero where the first
+/// fundamental form is singular.
+pub fn weingarten(
+    dpdu: Vec3,
+    dpdv: Vec3,
+    d2pduu: Vec3,
+    d2pduv: Vec3,
+    d2pdvv: Vec3,
+) -> (Vec3, Vec3) {
+    let (e1, f1, g1) = (dpdu.dot(dpdu), dpdu.dot(dpdv), dpdv.dot(dpdv));
+    let n = dpdu.cross(dpdv).normalize_or_zero();
+    let (e2, f2, g2) = (n.dot(d2pduu), n.dot(d2pduv), n.dot(d2pdvv));
+    let egf2 = e1 * g1 - f1 * f1;
+    let inv = if egf2 == 0.0 { 0.0 } else { 1.0 / egf2 };
+    (
+        dpdu * ((f2 * f1 - e2 * g1) * inv) + dpdv * ((e2 * f1 - f2 * e1) * inv),
+        dpdu * ((g2 * f1 - f2 * g1) * inv) + dpdv * ((f2 * f1 - g2 * e1) * inv),
+    )
+}
+
 /// An analytic (quadric) shape.
 #[derive(Clone, Debug)]
 pub enum Analytic {
@@ -208,6 +253,15 @@ impl Analytic {
             Analytic::Sphere(s) => s.intersect(ray, t_max),
             Analytic::Disk(s) => s.intersect(ray, t_max),
             Analytic::Cylinder(s) => s.intersect(ray, t_max),
+        }
+    }
+
+    /// The shading differentials at a world point on the shape.
+    pub fn differentials(&self, p_world: Vec3) -> Differentials {
+        match self {
+            Analytic::Sphere(s) => s.differentials(p_world),
+            Analytic::Disk(s) => s.differentials(p_world),
+            Analytic::Cylinder(s) => s.differentials(p_world),
         }
     }
 
@@ -309,6 +363,18 @@ pub struct Shapes {
 }
 
 impl Shapes {
+    /// The shading differentials of `s` at barycentrics (b1, b2) of a triangle, or at
+    /// the world point `p` of an analytic shape.
+    pub fn differentials(&self, s: ShapeRef, b1: f32, b2: f32, p: Vec3) -> Differentials {
+        match s {
+            ShapeRef::Triangle { mesh, tri } => {
+                let m = &self.meshes[mesh as usize];
+                m.differentials(tri as usize, m.vertices(tri as usize), b1, b2)
+            }
+            ShapeRef::Analytic(i) => self.analytic[i as usize].differentials(p),
+        }
+    }
+
     /// The alpha texture of `s`, if it has one.
     #[inline]
     pub fn alpha(&self, s: ShapeRef) -> Option<&FloatTexture> {
@@ -579,5 +645,114 @@ mod triangle_sampling_tests {
         let (_, pdf) = sample_triangle_from(&v, area, Vec3::ZERO, Vec3::ZERO, u).unwrap();
         assert_eq!(pdf, None);
         assert_eq!(triangle_pdf_from(&v, area, Vec3::ZERO, Vec3::ZERO), None);
+    }
+}
+
+#[cfg(test)]
+mod differential_tests {
+    use super::*;
+    use crate::geometry::Transform;
+
+    /// Checks `differentials` against the shape's own surface function: a step of h
+    /// along dp/du (dp/dv), put back on the surface, moves (u, v) by (h, 0) ((0, h)),
+    /// and the outward normal by h dn/du (h dn/dv), to first order.
+    fn check(shape: &Analytic, p: Vec3) {
+        let s = shape.surface(p);
+        let d = shape.differentials(s.p);
+        let h = 1e-3;
+        for (dp, dn, duv) in [
+            (d.dpdu, d.dndu, Vec2::new(h, 0.0)),
+            (d.dpdv, d.dndv, Vec2::new(0.0, h)),
+        ] {
+            let s2 = shape.surface(s.p + dp * h);
+            let got = s2.uv - s.uv;
+            assert!(
+                (got - duv).abs().max_element() < 2e-5,
+                "{shape:?}: uv step {got}, want {duv}"
+            );
+            let dn_fd = (s2.n - s.n) / h;
+            assert!(
+                (dn_fd - dn).abs().max_element() < 2e-2 * (1.0 + dn.length()),
+                "{shape:?}: dn {dn}, finite difference {dn_fd}"
+            );
+        }
+    }
+
+    #[test]
+    fn quadric_differentials_follow_the_parametrisation() {
+        let m = Transform::translate(Vec3::new(0.3, -0.2, 1.0))
+            .compose(&Transform::rotate(30.0, Vec3::new(1.0, 2.0, 0.5)).unwrap());
+        let sphere = Analytic::Sphere(Sphere::partial(m, 1.5, -1.0, 1.2, 300.0, false));
+        let cylinder = Analytic::Cylinder(Cylinder::new(m, 0.7, -0.5, 1.0, 270.0, false));
+        let disk = Analytic::Disk(Disk::new(m, 0.25, 1.2, 0.3, 300.0, false));
+        for (shape, p_obj) in [
+            (&sphere, Vec3::new(0.6, 0.8, 0.5).normalize() * 1.5),
+            (&sphere, Vec3::new(-0.9, 0.2, -0.4).normalize() * 1.5),
+            (&cylinder, Vec3::new(0.42, 0.56, 0.3)),
+            (&cylinder, Vec3::new(-0.7, 0.0, -0.2)),
+            (&disk, Vec3::new(0.5, 0.4, 0.25)),
+        ] {
+            check(shape, m.point(p_obj));
+        }
+        // A sphere's outward normal is p / r, so dn/du = dp/du / r (Weingarten).
+        let d = sphere.differentials(m.point(Vec3::new(0.6, 0.8, 0.5).normalize() * 1.5));
+        assert!((d.dndu - d.dpdu / 1.5).abs().max_element() < 1e-5);
+        assert!((d.dndv - d.dpdv / 1.5).abs().max_element() < 1e-5);
+    }
+
+    /// A triangle's dp/du and dp/dv reproduce its edges from its uv differences (pbrt's
+    /// linear system); with vertex normals the shading tangents are orthogonal to the
+    /// interpolated normal and dn/du, dn/dv reproduce the normals' differences.
+    #[test]
+    fn triangle_differentials_solve_the_uv_system() {
+        let p = vec![
+            Vec3::new(0.0, 0.0, 0.0),
+            Vec3::new(2.0, 0.3, 0.1),
+            Vec3::new(0.4, 1.5, -0.2),
+        ];
+        let uv = vec![
+            Vec2::new(0.1, 0.2),
+            Vec2::new(0.9, 0.3),
+            Vec2::new(0.3, 0.8),
+        ];
+        let n = vec![
+            Vec3::new(0.1, 0.0, 1.0).normalize(),
+            Vec3::new(0.0, 0.2, 1.0).normalize(),
+            Vec3::new(-0.2, 0.1, 1.0).normalize(),
+        ];
+        let flat = TriangleMesh::new(
+            &crate::geometry::Transform::IDENTITY,
+            vec![0, 1, 2],
+            p.clone(),
+            vec![],
+            uv.clone(),
+            false,
+        );
+        let d = flat.differentials(0, flat.vertices(0), 0.3, 0.3);
+        for (a, b) in [(0, 2), (1, 2), (0, 1)] {
+            let duv = uv[a] - uv[b];
+            let want = p[a] - p[b];
+            let got = d.dpdu * duv.x + d.dpdv * duv.y;
+            assert!((got - want).abs().max_element() < 1e-5, "{got} {want}");
+        }
+        assert_eq!((d.dndu, d.dndv), (Vec3::ZERO, Vec3::ZERO));
+        let smooth = TriangleMesh::new(
+            &crate::geometry::Transform::IDENTITY,
+            vec![0, 1, 2],
+            p,
+            n.clone(),
+            uv.clone(),
+            false,
+        );
+        let (b1, b2) = (0.2, 0.5);
+        let d = smooth.differentials(0, smooth.vertices(0), b1, b2);
+        let ns = (n[0] * (1.0 - b1 - b2) + n[1] * b1 + n[2] * b2).normalize();
+        assert!(d.dpdu.dot(ns).abs() < 1e-5 && d.dpdv.dot(ns).abs() < 1e-5);
+        assert!(d.dpdu.dot(d.dpdv).abs() < 1e-5);
+        for (a, b) in [(0, 2), (1, 2)] {
+            let duv = uv[a] - uv[b];
+            let got = d.dndu * duv.x + d.dndv * duv.y;
+            assert!((got - (n[a] - n[b])).abs().max_element() < 1e-5);
+        }
     }
 }

@@ -5,7 +5,9 @@
 //! partial sphere as if it were whole, which puts samples where there is no surface;
 //! prism samples only the surface that exists.
 
-use super::{area_sample_to_solid_angle, azimuth, ShapeSample, SurfaceHit};
+use super::{
+    area_sample_to_solid_angle, azimuth, weingarten, Differentials, ShapeSample, SurfaceHit,
+};
 use crate::geometry::{Bounds3, Frame, Ray, Transform};
 use glam::{Vec2, Vec3};
 use std::f32::consts::PI;
@@ -192,6 +194,36 @@ impl Sphere {
             uv,
             dpdu,
         }
+    }
+
+    /// pbrt-v4's dp/du, dp/dv and (by the Weingarten equations, of the outward normal
+    /// whatever the orientation) dn/du, dn/dv at world point `p_world`.
+    pub fn differentials(&self, p_world: Vec3) -> Differentials {
+        let mut p = self.world_from_object.inverse().point(p_world);
+        p *= self.radius / p.length();
+        if p.x == 0.0 && p.y == 0.0 {
+            p.x = 1e-5 * self.radius;
+        }
+        let r = self.radius;
+        let z_radius = (p.x * p.x + p.y * p.y).sqrt();
+        let (cos_phi, sin_phi) = (p.x / z_radius, p.y / z_radius);
+        let cos_theta = (p.z / r).clamp(-1.0, 1.0);
+        let sin_theta = (1.0 - cos_theta * cos_theta).max(0.0).sqrt();
+        let dtheta = self.theta_z_max - self.theta_z_min;
+        let phi_max = self.phi_max;
+        let dpdu = Vec3::new(-phi_max * p.y, phi_max * p.x, 0.0);
+        let dpdv = dtheta * Vec3::new(p.z * cos_phi, p.z * sin_phi, -r * sin_theta);
+        let d2pduu = -phi_max * phi_max * Vec3::new(p.x, p.y, 0.0);
+        let d2pduv = dtheta * p.z * phi_max * Vec3::new(-sin_phi, cos_phi, 0.0);
+        let d2pdvv = -dtheta * dtheta * p;
+        let (dndu, dndv) = weingarten(dpdu, dpdv, d2pduu, d2pduv, d2pdvv);
+        Differentials {
+            dpdu,
+            dpdv,
+            dndu,
+            dndv,
+        }
+        .transformed(&self.world_from_object)
     }
 
     /// The oriented world-space normal at object-space point `p_obj`.

@@ -14,7 +14,7 @@
 //! scalar loop would resolve them, so the result is bit-identical to testing the eight
 //! triangles one after another with [`WatertightRay`].
 
-use super::SurfaceHit;
+use super::{Differentials, SurfaceHit};
 use crate::geometry::wide::{F32x8, M32x8};
 use crate::geometry::{Bounds3, Transform};
 use glam::{Vec2, Vec3};
@@ -155,6 +155,92 @@ impl TriangleMesh {
             }
         };
         SurfaceHit { p, n, ns, uv, dpdu }
+    }
+}
+
+impl TriangleMesh {
+    /// pbrt-v4's shading differentials of triangle `tri` (vertices `p`) at barycentrics
+    /// (b1, b2), `Triangle::InteractionFromIntersection`: dp/du and dp/dv from the uv
+    /// parametrisation (a frame around the normal where it is degenerate); with vertex
+    /// normals, the shading tangents made orthogonal to the interpolated normal (dp/du
+    /// turned into its plane, dp/dv = n x dp/du) and dn/du, dn/dv from the normals'
+    /// differences; without them the normal does not change.
+    pub fn differentials(&self, tri: usize, p: [Vec3; 3], b1: f32, b2: f32) -> Differentials {
+        let i = &self.indices[3 * tri..3 * tri + 3];
+        let (i0, i1, i2) = (i[0] as usize, i[1] as usize, i[2] as usize);
+        let uv = if self.uv.is_empty() {
+            [
+                Vec2::new(0.0, 0.0),
+                Vec2::new(1.0, 0.0),
+                Vec2::new(1.0, 1.0),
+            ]
+        } else {
+            [self.uv[i0], self.uv[i1], self.uv[i2]]
+        };
+        let (duv02, duv12) = (uv[0] - uv[2], uv[1] - uv[2]);
+        let (dp02, dp12) = (p[0] - p[2], p[1] - p[2]);
+        let det = duv02.x * duv12.y - duv02.y * duv12.x;
+        let degenerate = det.abs() < 1e-9;
+        let (mut dpdu, mut dpdv) = (Vec3::ZERO, Vec3::ZERO);
+        if !degenerate {
+            dpdu = (dp02 * duv12.y - dp12 * duv02.y) / det;
+            dpdv = (dp12 * duv02.x - dp02 * duv12.x) / det;
+        }
+        if degenerate || dpdu.cross(dpdv).length_squared() == 0.0 || !dpdu.is_finite() {
+            let ng = (p[2] - p[0]).cross(p[1] - p[0]).normalize_or_zero();
+            let f = crate::geometry::Frame::from_z(ng);
+            (dpdu, dpdv) = (f.x, f.y);
+        }
+        if self.n.is_empty() {
+            return Differentials {
+                dpdu,
+                dpdv,
+                dndu: Vec3::ZERO,
+                dndv: Vec3::ZERO,
+            };
+        }
+        let (n0, n1, n2) = (self.n[i0], self.n[i1], self.n[i2]);
+        let b0 = 1.0 - b1 - b2;
+        let ns = (n0 * b0 + n1 * b1 + n2 * b2).normalize_or_zero();
+        let ns = if ns == Vec3::ZERO {
+            let ng = dp02.cross(dp12).normalize_or_zero();
+            if self.flip_normals {
+                -ng
+            } else {
+                ng
+            }
+        } else {
+            ns
+        };
+        let mut ts = ns.cross(dpdu);
+        let ss = if ts.length_squared() > 0.0 {
+            ts.cross(ns)
+        } else {
+            let f = crate::geometry::Frame::from_z(ns);
+            ts = f.y;
+            f.x
+        };
+        let (dn1, dn2) = (n0 - n2, n1 - n2);
+        let (dndu, dndv) = if degenerate {
+            let dn = (n2 - n0).cross(n1 - n0);
+            if dn.length_squared() == 0.0 {
+                (Vec3::ZERO, Vec3::ZERO)
+            } else {
+                let f = crate::geometry::Frame::from_z(dn.normalize());
+                (f.x, f.y)
+            }
+        } else {
+            (
+                (dn1 * duv12.y - dn2 * duv02.y) / det,
+                (dn2 * duv02.x - dn1 * duv12.x) / det,
+            )
+        };
+        Differentials {
+            dpdu: ss,
+            dpdv: ts,
+            dndu,
+            dndv,
+        }
     }
 }
 

@@ -2,7 +2,9 @@
 //! wherever pbrt-v4 takes them.
 
 use super::*;
-use crate::material::{CoatedConductor, CoatedDiffuse, LayerParams, MixMaterial, NormalMapped};
+use crate::material::{
+    CoatedConductor, CoatedDiffuse, LayerParams, MixMaterial, Perturbation, Perturbed,
+};
 use crate::sampling::rng::hash;
 use crate::spectrum::dispersion::IorModel;
 use crate::texture::{
@@ -51,30 +53,24 @@ impl Builder {
         params: &ParamSet,
         loc: &Loc,
     ) -> SceneResult<Material> {
-        if params.has("displacement") {
-            return Err(self.unsupported(
-                &params.loc_of("displacement").unwrap_or_else(|| loc.clone()),
-                "\"displacement\" (bump mapping)",
-            ));
-        }
         let m = self.material_class(class, params, loc)?;
-        // pbrt-v4's scattering materials read "normalmap"; "mix" and "interface" do not,
-        // so there it stays unused and is reported as such.
+        // pbrt-v4's scattering materials read "normalmap" and "displacement"; "mix" and
+        // "interface" do not, so there they stay unused and are reported as such.
         if matches!(m, Material::Mix(_) | Material::Interface) {
             return Ok(m);
         }
+        let displacement = match params.get_float_or_texture("displacement")? {
+            None => None,
+            Some(_) => Some(self.float_tex(params, "displacement", 0.0)?),
+        };
         let filename = params.get_one_string("normalmap", "")?;
-        if filename.is_empty() {
-            return Ok(m);
-        }
-        let image = self.texture_image(
-            &filename,
-            Some(ColorEncoding::Linear),
-            &params.loc_of("normalmap").unwrap_or_else(|| loc.clone()),
-        )?;
-        Ok(Material::NormalMapped(Box::new(NormalMapped {
-            base: m,
-            map: ImageLookup {
+        let by = if !filename.is_empty() {
+            let image = self.texture_image(
+                &filename,
+                Some(ColorEncoding::Linear),
+                &params.loc_of("normalmap").unwrap_or_else(|| loc.clone()),
+            )?;
+            Perturbation::NormalMap(ImageLookup {
                 image,
                 mapping: TextureMapping2D::Uv {
                     scale: Vec2::ONE,
@@ -84,8 +80,13 @@ impl Builder {
                 wrap: WrapMode::Repeat,
                 scale: 1.0,
                 invert: false,
-            },
-        })))
+            })
+        } else if let Some(d) = displacement {
+            Perturbation::Bump(d)
+        } else {
+            return Ok(m);
+        };
+        Ok(Material::Perturbed(Box::new(Perturbed { base: m, by })))
     }
 
     fn material_class(
