@@ -432,3 +432,139 @@ fn analytic_shapes_are_in_the_scene_table() {
     assert_eq!(kinds, ["sphere", "disk", "cylinder"]);
     assert_eq!(l.scene.accel.primitive_count(), 3);
 }
+
+// ---------------------------------------------------------------------------------------
+// Loop subdivision surfaces
+// ---------------------------------------------------------------------------------------
+
+/// A tetrahedron's control mesh, wound clockwise seen from outside, so that pbrt's limit
+/// normals (opposite the winding's right-handed normal) face out.
+const TETRAHEDRON: &str = "\"point3 P\" [ 1 1 1  1 -1 -1  -1 1 -1  -1 -1 1 ] \
+                           \"integer indices\" [ 0 2 1  0 1 3  0 3 2  1 2 3 ]";
+
+#[test]
+fn loopsubdiv_is_a_triangle_mesh_with_limit_normals() {
+    let l = world(&format!(
+        "Shape \"loopsubdiv\" \"integer levels\" 2 {TETRAHEDRON}\n\
+         AttributeBegin\nTranslate 10 0 0\nReverseOrientation\n\
+         Shape \"loopsubdiv\" {TETRAHEDRON} \"string scheme\" \"loop\"\nAttributeEnd"
+    ));
+    assert!(l.warnings.is_empty(), "{:?}", l.warnings);
+    let meshes = &l.scene.shapes.meshes;
+    assert_eq!(meshes.len(), 2);
+    // 4 triangles, 4^levels each; pbrt-v4's default is 3 levels.
+    assert_eq!(meshes[0].triangle_count(), 4 * 16);
+    assert_eq!(meshes[1].triangle_count(), 4 * 64);
+    for m in meshes {
+        assert_eq!(m.n.len(), m.p.len());
+        assert!(m.uv.is_empty());
+    }
+    // From outside, the surface faces the ray. The z axis is an axis of 2-fold symmetry
+    // of the tetrahedron through the middle of the edge from (1, 1, 1) to (-1, -1, 1):
+    // the vertex added on that edge has its limit point on the axis, below z = 1 (the
+    // limit surface is inside the control mesh), with the limit normal +z. A limit point
+    // does not move with more levels, so both meshes have it.
+    let h = hit(&l.scene, Vec3::new(0.0, 0.0, 5.0), Vec3::NEG_Z).expect("hits the surface");
+    let z = 5.0 - h.t;
+    assert!(z > 0.0 && z < 1.0, "z = {z}");
+    assert!(h.hit.ns.z > 0.999, "{:?}", h.hit.ns);
+    assert!(h.hit.n.z > 0.8, "{:?}", h.hit.n);
+    // The second is moved by the CTM and turned inside out by ReverseOrientation.
+    let h = hit(&l.scene, Vec3::new(10.0, 0.0, 5.0), Vec3::NEG_Z).expect("hits the second");
+    assert!(((5.0 - h.t) - z).abs() < 1e-4, "z = {} vs {z}", 5.0 - h.t);
+    assert!(h.hit.ns.z < -0.999, "{:?}", h.hit.ns);
+    assert!(h.hit.n.z < -0.8, "{:?}", h.hit.n);
+}
+
+/// The mean luminance of an image of a loopsubdiv tetrahedron lit by another (out of
+/// view) that emits, after `light_attributes`; asserts that no sample is non-finite.
+fn loopsubdiv_lit_by_loopsubdiv(light_attributes: &str) -> f32 {
+    let src = format!(
+        r#"
+LookAt 0 0 3  0 0 0  0 1 0
+Camera "perspective" "float fov" 20
+Film "rgb" "integer xresolution" 24 "integer yresolution" 24
+Sampler "independent" "integer pixelsamples" 16
+Integrator "path" "integer maxdepth" 3
+WorldBegin
+AttributeBegin
+  Translate 0 2 2
+  {light_attributes}
+  AreaLightSource "diffuse" "rgb L" [ 10 10 10 ]
+  Shape "loopsubdiv" "integer levels" 1 {TETRAHEDRON}
+AttributeEnd
+Material "diffuse" "rgb reflectance" [ 0.5 0.5 0.5 ]
+Shape "loopsubdiv" {TETRAHEDRON}
+"#
+    );
+    let scene = try_load(&src).expect("scene loads").scene;
+    // Each of the light's 16 triangles is a light.
+    assert_eq!(scene.lights.len(), 16);
+    let opts = RenderOptions {
+        spp: scene.settings.spp,
+        seed: 5,
+        time_limit: None,
+    };
+    let (film, stats) = render(&scene, &opts, &|_, _| {}, &AtomicBool::new(false));
+    assert_eq!(stats.non_finite, 0, "non-finite samples");
+    let rgb = film.to_rgb(1.0);
+    assert!(rgb.iter().all(|p| p.iter().all(|c| c.is_finite())));
+    rgb.iter().map(|p| luminance(*p)).sum::<f32>() / rgb.len() as f32
+}
+
+#[test]
+fn loopsubdiv_renders_lit_by_a_loopsubdiv_light() {
+    // The light emits on the side of its limit normals, outwards, and lights the
+    // surface in view.
+    let lit = loopsubdiv_lit_by_loopsubdiv("");
+    assert!(lit > 1e-3, "mean luminance {lit}");
+    // Turned inside out, it emits into itself, and nothing else is lit.
+    let dark = loopsubdiv_lit_by_loopsubdiv("ReverseOrientation");
+    assert_eq!(dark, 0.0);
+}
+
+#[test]
+fn bad_loopsubdiv_shapes_are_located_errors() {
+    let p = "\"point3 P\" [ 1 1 1  1 -1 -1  -1 1 -1  -1 -1 1 ]";
+    assert_error_at(
+        &format!("Shape \"loopsubdiv\" {p}"),
+        "Shape",
+        &["loopsubdiv", "indices"],
+    );
+    assert_error_at(
+        "Shape \"loopsubdiv\" \"integer indices\" [ 0 1 2 ]",
+        "Shape",
+        &["loopsubdiv", "P"],
+    );
+    assert_error_at(
+        &format!("Shape \"loopsubdiv\" {p} \"integer indices\" [ 0 1 2  1 0 3  0 1 3 ]"),
+        "\"integer indices\"",
+        &["vertices 0 and 1", "more than two triangles"],
+    );
+    assert_error_at(
+        &format!("Shape \"loopsubdiv\" {p} \"integer indices\" [ 0 1 2  0 1 3 ]"),
+        "\"integer indices\"",
+        &["not consistently oriented"],
+    );
+    assert_error_at(
+        &format!("Shape \"loopsubdiv\" {p} \"integer indices\" [ 0 1 4 ]"),
+        "\"integer indices\"",
+        &["index 4", "out of range"],
+    );
+    assert_error_at(
+        &format!("Shape \"loopsubdiv\" {p} \"integer indices\" [ 0 1 2 3 ]"),
+        "\"integer indices\"",
+        &["multiple of 3"],
+    );
+    assert_error_at(
+        &format!("Shape \"loopsubdiv\" {TETRAHEDRON} \"integer levels\" -1"),
+        "\"integer levels\"",
+        &["levels", "at least 0"],
+    );
+    // pbrt-v3's "nlevels" is not pbrt-v4's.
+    assert_error_at(
+        &format!("Shape \"loopsubdiv\" {TETRAHEDRON} \"integer nlevels\" 2"),
+        "\"integer nlevels\"",
+        &["unknown parameter", "nlevels"],
+    );
+}

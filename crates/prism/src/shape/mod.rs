@@ -1,13 +1,14 @@
 //! Shapes: geometry that rays hit and area lights sample (pbrt-v4 chapter 6). The set is
 //! closed (triangles, and the analytic sphere, disk and cylinder), so the hot path
 //! dispatches on enums: triangles are their own `ShapeRef` variant, and the analytic
-//! shapes share one side table ([`Analytic`]). Bilinear patches are tessellated into
-//! triangles at load ([`bilinear`]).
+//! shapes share one side table ([`Analytic`]). Bilinear patches ([`bilinear`]) and Loop
+//! subdivision surfaces ([`loopsubdiv`]) are turned into triangles at load.
 
 pub mod bilinear;
 pub mod cylinder;
 pub mod deforming;
 pub mod disk;
+pub mod loopsubdiv;
 pub mod obj;
 pub mod ply;
 pub mod sphere;

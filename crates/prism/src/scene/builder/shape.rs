@@ -3,7 +3,7 @@
 use super::*;
 use crate::shape::obj::read_obj;
 use crate::shape::ply::read_ply;
-use crate::shape::{bilinear, Analytic, Cylinder, DeformingMesh, Disk};
+use crate::shape::{bilinear, loopsubdiv, Analytic, Cylinder, DeformingMesh, Disk};
 
 /// An error unless `value` is positive (and finite).
 fn positive(value: f32, what: &str, loc: &Loc) -> SceneResult<()> {
@@ -28,6 +28,24 @@ fn check_phimax(phimax: f32, shape: &str, loc: &Loc) -> SceneResult<()> {
             format!("{shape} \"phimax\" {phimax} must be in (0, 360] degrees"),
         ))
     }
+}
+
+/// An error at `at` unless `idx` is whole faces of `per` vertices, each index naming one
+/// of `vertices` vertices.
+fn check_indices(idx: &[i32], per: usize, vertices: usize, at: &Loc) -> SceneResult<()> {
+    if !idx.len().is_multiple_of(per) {
+        return Err(SceneError::at(
+            at,
+            format!("{} indices is not a multiple of {per}", idx.len()),
+        ));
+    }
+    if let Some(bad) = idx.iter().find(|&&i| i < 0 || i as usize >= vertices) {
+        return Err(SceneError::at(
+            at,
+            format!("vertex index {bad} out of range (the mesh has {vertices} vertices)"),
+        ));
+    }
+    Ok(())
 }
 
 impl Builder {
@@ -79,22 +97,8 @@ impl Builder {
                         ));
                     }
                 }
-                let ploc = || params.loc_of("indices").unwrap_or(loc.clone());
-                if idx.len() % 3 != 0 {
-                    return Err(SceneError::at(
-                        &ploc(),
-                        format!("{} indices is not a multiple of 3", idx.len()),
-                    ));
-                }
-                if let Some(bad) = idx.iter().find(|&&i| i < 0 || i as usize >= p.len()) {
-                    return Err(SceneError::at(
-                        &ploc(),
-                        format!(
-                            "vertex index {bad} out of range (the mesh has {} vertices)",
-                            p.len()
-                        ),
-                    ));
-                }
+                let at_indices = params.loc_of("indices").unwrap_or(loc.clone());
+                check_indices(&idx, 3, p.len(), &at_indices)?;
                 if !n.is_empty() && n.len() != p.len() {
                     return Err(SceneError::at(
                         &params.loc_of("N").unwrap_or(loc.clone()),
@@ -113,26 +117,12 @@ impl Builder {
                     let at = params.loc_of("Pkeys").unwrap_or(loc.clone());
                     return self.deforming_mesh(idx, p, keys, n, uv, &at);
                 }
-                let mesh = TriangleMesh::new(
-                    &self.ctm(),
+                self.push_mesh(
                     idx.into_iter().map(|i| i as u32).collect(),
                     p.into_iter().map(v3).collect(),
                     n.into_iter().map(v3).collect(),
                     uv.into_iter().map(Vec2::from_array).collect(),
-                    self.gs.reverse_orientation,
-                );
-                let m = self.shapes.meshes.len() as u32;
-                let tris: Vec<ShapeRef> = (0..mesh.triangle_count() as u32)
-                    .map(|tri| ShapeRef::Triangle { mesh: m, tri })
-                    .collect();
-                self.shapes.meshes.push(mesh);
-                let area_light = self.area_lights_for(&tris)?;
-                self.mesh_info.push(ShapeInfo {
-                    material: self.gs.material,
-                    media: self.shape_media,
-                    area_light,
-                });
-                Ok(())
+                )
             }
             "sphere" => {
                 let radius = params.get_one_float("radius", 1.0)?;
@@ -223,13 +213,21 @@ impl Builder {
                 self.push_analytic(Analytic::Cylinder(c))
             }
             "bilinearmesh" => self.bilinear_mesh(params, loc),
-            "loopsubdiv" | "curve" | "cone" | "paraboloid" | "hyperboloid" => {
+            "loopsubdiv" => self.loop_subdiv(params, loc),
+            "curve" | "cone" | "paraboloid" | "hyperboloid" => {
                 Err(self.unsupported(loc, &format!("Shape \"{class}\"")))
             }
             other => self.unknown_type(
                 "shape",
                 other,
-                &["trianglemesh", "sphere", "disk", "cylinder", "bilinearmesh"],
+                &[
+                    "trianglemesh",
+                    "sphere",
+                    "disk",
+                    "cylinder",
+                    "bilinearmesh",
+                    "loopsubdiv",
+                ],
                 loc,
             ),
         }
@@ -272,14 +270,59 @@ impl Builder {
             // each get it.
             return Err(self.unsupported(loc, "an area light's \"power\" on PLY quads"));
         }
-        let mesh = TriangleMesh::new(
-            &self.ctm(),
-            data.indices,
-            data.p,
-            data.n,
-            data.uv,
-            self.gs.reverse_orientation,
-        );
+        self.push_mesh(data.indices, data.p, data.n, data.uv)
+    }
+
+    /// pbrt-v4's "loopsubdiv": the control mesh `P`, `indices` refined `levels` times and
+    /// pushed to its limit surface (`shape::loopsubdiv`), then a triangle mesh with the
+    /// limit normals as its `N`, as pbrt-v4 makes it.
+    fn loop_subdiv(&mut self, params: ParamSet, loc: &Loc) -> SceneResult<()> {
+        let levels = params.get_one_int("levels", 3)?;
+        let idx = params.get_ints("indices")?;
+        let p = params.get_point3s("P")?;
+        // pbrt-v4 reads the scheme and ignores it: Loop's is its only one.
+        let scheme = params.get_one_string("scheme", "loop")?;
+        let at = |name: &str| params.loc_of(name).unwrap_or(loc.clone());
+        if idx.is_empty() {
+            return Err(SceneError::at(loc, "loopsubdiv needs \"integer indices\""));
+        }
+        if p.is_empty() {
+            return Err(SceneError::at(loc, "loopsubdiv needs \"point3 P\""));
+        }
+        check_indices(&idx, 3, p.len(), &at("indices"))?;
+        if levels < 0 {
+            return Err(SceneError::at(
+                &at("levels"),
+                format!("loopsubdiv \"levels\" must be at least 0, got {levels}"),
+            ));
+        }
+        self.check_unused(&params, "Shape \"loopsubdiv\"")?;
+        if scheme != "loop" {
+            self.warn(
+                &at("scheme"),
+                format!(
+                    "loopsubdiv \"scheme\" \"{scheme}\" is ignored: pbrt-v4 always uses Loop's"
+                ),
+            );
+        }
+        let idx: Vec<u32> = idx.into_iter().map(|i| i as u32).collect();
+        let p: Vec<Vec3> = p.into_iter().map(v3).collect();
+        let s = loopsubdiv::subdivide(&p, &idx, levels as u32)
+            .map_err(|e| SceneError::at(&at("indices"), format!("loopsubdiv: {e}")))?;
+        self.push_mesh(s.indices, s.p, s.n, Vec::new())
+    }
+
+    /// Adds a triangle mesh in object space (placed by the CTM, flipped by
+    /// ReverseOrientation) with the current material, media and area light: the common
+    /// end of the mesh shapes.
+    fn push_mesh(
+        &mut self,
+        indices: Vec<u32>,
+        p: Vec<Vec3>,
+        n: Vec<Vec3>,
+        uv: Vec<Vec2>,
+    ) -> SceneResult<()> {
+        let mesh = TriangleMesh::new(&self.ctm(), indices, p, n, uv, self.gs.reverse_orientation);
         let m = self.shapes.meshes.len() as u32;
         // Only an area light needs the list of triangles.
         let tris: Vec<ShapeRef> = match self.gs.area_light {
@@ -337,21 +380,7 @@ impl Builder {
                 ));
             }
         }
-        if idx.len() % 4 != 0 {
-            return Err(SceneError::at(
-                &at("indices"),
-                format!("{} indices is not a multiple of 4", idx.len()),
-            ));
-        }
-        if let Some(bad) = idx.iter().find(|&&i| i < 0 || i as usize >= p.len()) {
-            return Err(SceneError::at(
-                &at("indices"),
-                format!(
-                    "vertex index {bad} out of range (the mesh has {} vertices)",
-                    p.len()
-                ),
-            ));
-        }
+        check_indices(&idx, 4, p.len(), &at("indices"))?;
         if !n.is_empty() && n.len() != p.len() {
             return Err(SceneError::at(
                 &at("N"),
