@@ -8,6 +8,7 @@
 
 pub mod image;
 pub mod mapping;
+pub mod noise;
 
 pub use image::{ColorEncoding, ImageFilter, TexImage, WrapMode};
 pub use mapping::{TextureMapping2D, TextureMapping3D};
