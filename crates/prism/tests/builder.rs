@@ -1453,9 +1453,9 @@ fn error_unknown_coordinate_system() {
 fn error_unsupported_features_say_not_supported() {
     let cases: &[(&str, &str, &str)] = &[
         (
-            "WorldBegin\nTexture \"t\" \"spectrum\" \"fbm\"\n",
+            "WorldBegin\nTexture \"t\" \"spectrum\" \"ptex\"\n",
             "Texture",
-            "fbm",
+            "ptex",
         ),
         ("WorldBegin\nShape \"cone\"\n", "Shape", "cone"),
         (

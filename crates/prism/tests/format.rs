@@ -483,8 +483,7 @@ fn pbrt_types_prism_lacks_are_unsupported_not_unknown() {
 
 #[test]
 fn surveying_reads_past_unsupported_textures() {
-    let src =
-        "WorldBegin\nTexture \"n\" \"spectrum\" \"fbm\"\nTexture \"f\" \"float\" \"wrinkled\"\n\
+    let src = "WorldBegin\nTexture \"n\" \"spectrum\" \"ptex\"\nTexture \"f\" \"float\" \"ptex\"\n\
                Material \"conductor\" \"texture reflectance\" \"n\" \"texture roughness\" \"f\"\n\
                Shape \"sphere\"\nShape \"curve\"\n";
     let opts = prism::scene::builder::LoadOptions {
@@ -495,11 +494,11 @@ fn surveying_reads_past_unsupported_textures() {
     let missing: Vec<String> = l.missing.iter().map(|e| e.to_string()).collect();
     assert_eq!(missing.len(), 3, "{missing:?}");
     assert!(
-        missing[0].starts_with("t.pbrt:2:1: ") && missing[0].contains("fbm"),
+        missing[0].starts_with("t.pbrt:2:1: ") && missing[0].contains("ptex"),
         "{missing:?}"
     );
     assert!(
-        missing[1].starts_with("t.pbrt:3:1: ") && missing[1].contains("wrinkled"),
+        missing[1].starts_with("t.pbrt:3:1: ") && missing[1].contains("ptex"),
         "{missing:?}"
     );
     assert!(
@@ -508,5 +507,5 @@ fn surveying_reads_past_unsupported_textures() {
     );
     assert_eq!(l.scene.shapes.analytic.len(), 1);
     // Rendering, the first is an error.
-    assert_error_at(src, "Texture", &["fbm", "not supported"]);
+    assert_error_at(src, "Texture", &["ptex", "not supported"]);
 }

@@ -358,7 +358,7 @@ fn texture_reference_errors_are_located() {
     );
     let e = err("Texture \"a\" \"color\" \"constant\"", d);
     assert!(e.contains("\"spectrum\""), "{e}");
-    let e = err("Texture \"a\" \"float\" \"fbm\"", d);
+    let e = err("Texture \"a\" \"float\" \"ptex\"", d);
     assert!(e.contains("not supported by prism yet"), "{e}");
     let e = err("Texture \"a\" \"float\" \"wobbly\"", d);
     assert!(e.contains("unknown texture type \"wobbly\""), "{e}");
@@ -595,4 +595,391 @@ fn normal_map_errors_and_mix_materials() {
         nm.base
     );
     std::fs::remove_dir_all(&d).unwrap();
+}
+
+/// The float texture a conductor's `roughness` names (`"texture roughness" "f"`), on
+/// the first mesh.
+fn roughness_texture(l: &Loaded) -> FloatTexture {
+    match &l.scene.materials[l.scene.mesh_info[0].material as usize] {
+        Material::Conductor { roughness, .. } => roughness.u.clone(),
+        m => panic!("conductor expected, got {m:?}"),
+    }
+}
+
+/// Loads `Texture "f" "float" <class> <params>` (after `prefix`, e.g. a transform) as a
+/// conductor's roughness.
+fn float_class(prefix: &str, class: &str, params: &str) -> FloatTexture {
+    let l = world(
+        &format!(
+            "AttributeBegin\n{prefix}\nTexture \"f\" \"float\" \"{class}\" {params}\nAttributeEnd\n\
+             Material \"conductor\" \"texture roughness\" \"f\"\n{TRI}"
+        ),
+        Path::new("."),
+    );
+    roughness_texture(&l)
+}
+
+/// Loads `Texture "s" "spectrum" <class> <params>` as a diffuse reflectance.
+fn spectrum_class(prefix: &str, class: &str, params: &str) -> SpectrumTexture {
+    let l = world(
+        &format!(
+            "AttributeBegin\n{prefix}\nTexture \"s\" \"spectrum\" \"{class}\" {params}\nAttributeEnd\n\
+             Material \"diffuse\" \"texture reflectance\" \"s\"\n{TRI}"
+        ),
+        Path::new("."),
+    );
+    reflectance(&l)
+}
+
+/// Shading points spread over a few texture cells, with uv and p apart.
+fn spread() -> Vec<TextureEvalContext> {
+    (0..64)
+        .map(|k| {
+            let f = k as f32;
+            TextureEvalContext {
+                p: Vec3::new(0.37 * f - 5.0, 0.23 * f - 3.0, 1.1 - 0.07 * f),
+                n: Vec3::Z,
+                uv: Vec2::new((0.13 * f) % 3.0 - 1.0, (0.29 * f) % 2.0),
+            }
+        })
+        .collect()
+}
+
+#[test]
+fn procedural_float_textures_load_with_pbrt_defaults_and_parameters() {
+    use prism::texture::noise::{fbm, turbulence};
+    let z = Vec3::ZERO;
+    // Every class with its defaults gives finite values everywhere.
+    for class in ["bilerp", "dots", "fbm", "wrinkled", "windy"] {
+        let t = float_class("", class, "");
+        for c in spread() {
+            assert!(t.evaluate(&c).is_finite(), "{class} at {c:?}");
+        }
+    }
+    // bilerp: v00 0, v01 1, v10 0, v11 1 by default, so the value is t = v.
+    let t = float_class("", "bilerp", "");
+    assert!((t.evaluate(&ctx(Vec2::new(0.3, 0.7))) - 0.7).abs() < 1e-6);
+    let t = float_class(
+        "",
+        "bilerp",
+        "\"float v00\" 0.1 \"float v01\" 0.2 \"float v10\" 0.3 \"float v11\" 0.4 \"float uscale\" 2",
+    );
+    // (s, t) = (2u, v): the corners, and halfway along s = 0.
+    assert!((t.evaluate(&ctx(Vec2::new(0.0, 0.0))) - 0.1).abs() < 1e-6);
+    assert!((t.evaluate(&ctx(Vec2::new(0.5, 0.0))) - 0.3).abs() < 1e-6);
+    assert!((t.evaluate(&ctx(Vec2::new(0.0, 1.0))) - 0.2).abs() < 1e-6);
+    assert!((t.evaluate(&ctx(Vec2::new(0.5, 1.0))) - 0.4).abs() < 1e-6);
+    assert!((t.evaluate(&ctx(Vec2::new(0.25, 0.5))) - 0.25).abs() < 1e-6);
+    // A planar mapping reads the point instead of (u, v): s = p . v1 = x, t = p . v2.
+    let t = float_class("", "bilerp", "\"string mapping\" \"planar\"");
+    let c = TextureEvalContext {
+        p: Vec3::new(0.9, 0.4, 0.0),
+        n: Vec3::Z,
+        uv: Vec2::ZERO,
+    };
+    assert!((t.evaluate(&c) - 0.4).abs() < 1e-6);
+
+    // dots: inside 1 and outside 0 by default; both show over a few cells.
+    for (params, inside, outside) in [
+        ("", 1.0, 0.0),
+        (
+            "\"float inside\" 0.25 \"float outside\" 0.75 \"float uscale\" 3 \"float vscale\" 3",
+            0.25,
+            0.75,
+        ),
+    ] {
+        let t = float_class("", "dots", params);
+        let (mut ins, mut outs) = (0, 0);
+        for i in 0..40 {
+            for j in 0..40 {
+                let v = t.evaluate(&ctx(Vec2::new(i as f32 * 0.1, j as f32 * 0.1)));
+                if v == inside {
+                    ins += 1;
+                } else {
+                    assert_eq!(v, outside);
+                    outs += 1;
+                }
+            }
+        }
+        assert!(ins > 50 && outs > 50, "{params}: {ins} in, {outs} out");
+    }
+    // The inside and outside values may be textures.
+    let l = world(
+        &format!(
+            "Texture \"b\" \"float\" \"bilerp\"\n\
+             Texture \"d\" \"float\" \"dots\" \"texture outside\" \"b\"\n\
+             Material \"conductor\" \"texture roughness\" \"d\"\n{TRI}"
+        ),
+        Path::new("."),
+    );
+    let t = roughness_texture(&l);
+    assert!(spread()
+        .iter()
+        .all(|c| { t.evaluate(c) == 1.0 || (t.evaluate(c) - c.uv.y).abs() < 1e-6 }));
+
+    // fbm and wrinkled: 8 octaves of roughness 0.5 by default, in the texture space of
+    // the CTM at the Texture directive (here points scale by 1/2 into it).
+    let f = float_class("", "fbm", "");
+    let w = float_class("", "wrinkled", "");
+    let f2 = float_class(
+        "Scale 2 2 2",
+        "fbm",
+        "\"integer octaves\" 3 \"float roughness\" 0.3",
+    );
+    let w2 = float_class(
+        "Scale 2 2 2",
+        "wrinkled",
+        "\"integer octaves\" 3 \"float roughness\" 0.3",
+    );
+    let y = float_class("Translate 1 2 3", "windy", "");
+    for c in spread() {
+        let p = c.p;
+        let near = |a: f32, b: f32| (a - b).abs() <= 1e-5 * (1.0 + b.abs());
+        assert!(near(f.evaluate(&c), fbm(p, z, z, 0.5, 8)), "{p}");
+        assert!(near(w.evaluate(&c), turbulence(p, z, z, 0.5, 8)), "{p}");
+        assert!(near(f2.evaluate(&c), fbm(p / 2.0, z, z, 0.3, 3)), "{p}");
+        assert!(
+            near(w2.evaluate(&c), turbulence(p / 2.0, z, z, 0.3, 3)),
+            "{p}"
+        );
+        let q = p - Vec3::new(1.0, 2.0, 3.0);
+        let windy = fbm(0.1 * q, z, z, 0.5, 3).abs() * fbm(q, z, z, 0.5, 6);
+        assert!(near(y.evaluate(&c), windy), "{p}");
+    }
+}
+
+#[test]
+fn procedural_spectrum_textures_load_with_pbrt_defaults_and_parameters() {
+    let lambda = lambda();
+    for class in ["bilerp", "dots", "marble"] {
+        let t = spectrum_class("", class, "");
+        for c in spread() {
+            let v = t.evaluate(&c, &lambda);
+            assert!((0..4).all(|i| v[i].is_finite()), "{class} at {c:?}: {v:?}");
+        }
+    }
+    // bilerp of grey albedo corners: the corners themselves and the bilinear blend.
+    let t = spectrum_class("", "bilerp", "");
+    assert!((grey(&t, Vec2::new(0.2, 0.3)) - 0.3).abs() < 1e-4);
+    let t = spectrum_class(
+        "",
+        "bilerp",
+        "\"rgb v00\" [0.4 0.4 0.4] \"rgb v01\" [0.2 0.2 0.2] \"rgb v10\" [0.8 0.8 0.8] \"rgb v11\" [0.6 0.6 0.6]",
+    );
+    assert!((grey(&t, Vec2::new(0.0, 0.0)) - 0.4).abs() < 1e-3);
+    assert!((grey(&t, Vec2::new(1.0, 0.0)) - 0.8).abs() < 1e-3);
+    assert!((grey(&t, Vec2::new(0.0, 1.0)) - 0.2).abs() < 1e-3);
+    assert!((grey(&t, Vec2::new(0.5, 0.5)) - 0.5).abs() < 1e-3);
+    // The corners are of the parameter's kind: above 1 is an unbounded eta, not an
+    // albedo.
+    let src = |m: &str| {
+        format!(
+            "Texture \"s\" \"spectrum\" \"bilerp\" \"rgb v11\" [2 2 2]\n\
+             Material {m} \"texture {}\" \"s\"\n{TRI}",
+            if m.contains("conductor") {
+                "eta"
+            } else {
+                "reflectance"
+            }
+        )
+    };
+    let l = world(&src("\"conductor\""), Path::new("."));
+    let Material::Conductor {
+        spectra: ConductorSpectra::EtaK { eta, .. },
+        ..
+    } = &l.scene.materials[l.scene.mesh_info[0].material as usize]
+    else {
+        panic!()
+    };
+    assert!((grey(eta, Vec2::new(1.0, 1.0)) - 2.0).abs() < 1e-3);
+    let e = err(&src("\"diffuse\""), Path::new("."));
+    assert!(e.contains("above 1"), "{e}");
+
+    // dots, with constant and texture values.
+    let t = spectrum_class(
+        "",
+        "dots",
+        "\"rgb inside\" [0.8 0.8 0.8] \"rgb outside\" [0.2 0.2 0.2]",
+    );
+    let (mut ins, mut outs) = (0, 0);
+    for i in 0..30 {
+        for j in 0..30 {
+            let v = grey(&t, Vec2::new(i as f32 * 0.13, j as f32 * 0.11));
+            if (v - 0.8).abs() < 1e-3 {
+                ins += 1;
+            } else {
+                assert!((v - 0.2).abs() < 1e-3, "{v}");
+                outs += 1;
+            }
+        }
+    }
+    assert!(ins > 30 && outs > 30, "{ins} in, {outs} out");
+
+    // marble: pbrt's defaults and parameters reach the texture, in texture space.
+    let marble = |t: &SpectrumTexture| match t {
+        SpectrumTexture::Marble(m) => (**m).clone(),
+        t => panic!("marble expected, got {t:?}"),
+    };
+    let m = marble(&spectrum_class("", "marble", ""));
+    assert_eq!(
+        (m.octaves, m.omega, m.scale, m.variation),
+        (8, 0.5, 1.0, 0.2)
+    );
+    let m = marble(&spectrum_class(
+        "Scale 2 2 2",
+        "marble",
+        "\"integer octaves\" 4 \"float roughness\" 0.6 \"float scale\" 3 \"float variation\" 0.5",
+    ));
+    assert_eq!(
+        (m.octaves, m.omega, m.scale, m.variation),
+        (4, 0.6, 3.0, 0.5)
+    );
+    let p = m.mapping.map(&TextureEvalContext {
+        p: Vec3::new(2.0, 4.0, 6.0),
+        n: Vec3::Z,
+        uv: Vec2::ZERO,
+    });
+    assert!((p - Vec3::new(1.0, 2.0, 3.0)).length() < 1e-6, "{p}");
+    // As pbrt-v4, marble is upsampled as an albedo whatever uses it: as a conductor's
+    // eta it is the same spectrum as a diffuse reflectance.
+    let l = world(
+        &format!(
+            "Texture \"m\" \"spectrum\" \"marble\" \"float scale\" 2\n\
+             Material \"diffuse\" \"texture reflectance\" \"m\"\n{TRI}\n\
+             Material \"conductor\" \"texture eta\" \"m\"\n{TRI}"
+        ),
+        Path::new("."),
+    );
+    let r = reflectance(&l);
+    let Material::Conductor {
+        spectra: ConductorSpectra::EtaK { eta, .. },
+        ..
+    } = &l.scene.materials[l.scene.mesh_info[1].material as usize]
+    else {
+        panic!()
+    };
+    for c in spread() {
+        let (a, b) = (r.evaluate(&c, &lambda), eta.evaluate(&c, &lambda));
+        assert!((0..4).all(|i| a[i] == b[i] && (0.0..=1.0).contains(&a[i])));
+    }
+}
+
+#[test]
+fn procedural_texture_parameter_errors() {
+    let d = Path::new(".");
+    for (ty, class) in [
+        ("float", "bilerp"),
+        ("float", "dots"),
+        ("float", "fbm"),
+        ("float", "wrinkled"),
+        ("float", "windy"),
+        ("spectrum", "bilerp"),
+        ("spectrum", "dots"),
+        ("spectrum", "marble"),
+    ] {
+        let e = err(
+            &format!("Texture \"a\" \"{ty}\" \"{class}\" \"float bogus\" 1"),
+            d,
+        );
+        assert!(
+            e.starts_with("t.pbrt:2:") && e.contains("unknown parameter") && e.contains("bogus"),
+            "{ty} {class}: {e}"
+        );
+    }
+    // pbrt-v4's windy takes no parameters; the 3D textures take no 2D mapping.
+    let e = err("Texture \"a\" \"float\" \"windy\" \"integer octaves\" 3", d);
+    assert!(e.contains("octaves"), "{e}");
+    let e = err(
+        "Texture \"a\" \"float\" \"fbm\" \"string mapping\" \"planar\"",
+        d,
+    );
+    assert!(e.contains("mapping"), "{e}");
+    // 2D mappings are checked as for the other 2D textures.
+    let e = err(
+        "Texture \"a\" \"float\" \"dots\" \"string mapping\" \"cubic\"",
+        d,
+    );
+    assert!(e.contains("unknown 2D texture mapping"), "{e}");
+    // A bilerp corner is a spectrum value, not a texture.
+    let e = err(
+        "Texture \"b\" \"spectrum\" \"constant\"\n\
+         Texture \"a\" \"spectrum\" \"bilerp\" \"texture v00\" \"b\"",
+        d,
+    );
+    assert!(e.contains("v00"), "{e}");
+    // pbrt-v4 has fbm, wrinkled and windy as float textures only and marble as a
+    // spectrum texture only.
+    for class in ["fbm", "wrinkled", "windy"] {
+        let e = err(&format!("Texture \"a\" \"spectrum\" \"{class}\""), d);
+        assert!(
+            e.starts_with("t.pbrt:2:1: ") && e.contains("is a float texture"),
+            "{e}"
+        );
+    }
+    let e = err("Texture \"a\" \"float\" \"marble\"", d);
+    assert!(
+        e.starts_with("t.pbrt:2:1: ") && e.contains("is a spectrum texture"),
+        "{e}"
+    );
+}
+
+/// A quad under a uniform white sphere light, its diffuse reflectance 0.8 times a
+/// 3D fbm (negative values clamp to black, as pbrt-v4's diffuse material does), beside
+/// a conductor sphere of wrinkled roughness and a marble sphere: every sample is
+/// finite, and the fbm varies over the quad.
+#[test]
+fn render_of_noise_textures_is_finite() {
+    let src = r#"
+LookAt 0 0 0  0 0 1  0 1 0
+Camera "perspective" "float fov" 90
+Film "rgb" "integer xresolution" 24 "integer yresolution" 24
+Sampler "independent" "integer pixelsamples" 16
+Integrator "path" "integer maxdepth" 3
+WorldBegin
+AttributeBegin
+  AreaLightSource "diffuse" "rgb L" [1 1 1] "bool twosided" true
+  Shape "sphere" "float radius" 50
+AttributeEnd
+AttributeBegin
+  Scale 3 3 3
+  Texture "n" "float" "fbm"
+AttributeEnd
+Texture "r" "spectrum" "scale" "rgb tex" [0.8 0.8 0.8] "texture scale" "n"
+Material "diffuse" "texture reflectance" "r"
+Shape "trianglemesh" "integer indices" [0 1 2 0 2 3]
+  "point3 P" [-3 -3 2  3 -3 2  3 3 2  -3 3 2]
+  "point2 uv" [0 0  1 0  1 1  0 1]
+Texture "w" "float" "wrinkled" "float roughness" 0.7
+Material "conductor" "texture roughness" "w"
+AttributeBegin
+  Translate 0.5 0 1.5
+  Shape "sphere" "float radius" 0.3
+AttributeEnd
+Texture "m" "spectrum" "marble" "float scale" 4
+Material "diffuse" "texture reflectance" "m"
+AttributeBegin
+  Translate -0.5 0 1.5
+  Shape "sphere" "float radius" 0.3
+AttributeEnd
+"#;
+    let scene = load_str(src, FILE, Path::new("."), LoadOptions::default())
+        .unwrap_or_else(|e| panic!("{e}"))
+        .scene;
+    let opts = RenderOptions {
+        spp: scene.settings.spp,
+        seed: 5,
+        time_limit: None,
+    };
+    let (film, stats) = render(&scene, &opts, &|_, _| {}, &AtomicBool::new(false));
+    assert_eq!(stats.non_finite, 0);
+    let rgb = film.to_rgb(1.0);
+    assert!(rgb.iter().flatten().all(|c| c.is_finite() && *c >= 0.0));
+    // The top four rows see only the quad (which fills the view): the fbm makes them
+    // differ well beyond the noise.
+    let w = film.width as usize;
+    let row: Vec<f32> = rgb[..4 * w].iter().map(|p| p[1]).collect();
+    let (lo, hi) = row
+        .iter()
+        .fold((f32::MAX, 0.0f32), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+    assert!(hi > 0.05 && hi - lo > 0.05, "{row:?}");
 }

@@ -1,7 +1,9 @@
 //! Textures (pbrt-v4 chapter 10, `textures.h`): float and spectrum textures as closed
 //! enums evaluated at a shading point, with their coordinate mappings and image maps.
 //!
-//! Classes: constant, scale, mix, directionmix, checkerboard (2D and 3D) and imagemap.
+//! Classes: constant, scale, mix, directionmix, checkerboard (2D and 3D), imagemap, and
+//! the procedural bilerp, dots, fbm, wrinkled, windy and marble ([`procedural`], over
+//! pbrt's Perlin noise in [`noise`]).
 //! A constant texture costs one branch over evaluating its `Spectrum`, so untextured
 //! materials stay on the old fast path. prism has no ray differentials: every lookup is
 //! a point lookup (pbrt's filters with a zero footprint).
@@ -9,9 +11,11 @@
 pub mod image;
 pub mod mapping;
 pub mod noise;
+pub mod procedural;
 
 pub use image::{ColorEncoding, ImageFilter, TexImage, WrapMode};
 pub use mapping::{TextureMapping2D, TextureMapping3D};
+pub use procedural::{Dots, FloatBilerp, Marble, NoiseTexture, SpectrumBilerp};
 
 use crate::spectrum::rgb::{RgbAlbedoSpectrum, RgbIlluminantSpectrum, RgbUnboundedSpectrum};
 use crate::spectrum::{SampledSpectrum, SampledWavelengths, Spectrum};
@@ -138,6 +142,16 @@ pub enum FloatTexture {
         tex1: Arc<FloatTexture>,
         tex2: Arc<FloatTexture>,
     },
+    /// pbrt-v4 `bilerp`.
+    Bilerp(Box<FloatBilerp>),
+    /// pbrt-v4 `dots`: `inside` in the polka dots, `outside` elsewhere.
+    Dots {
+        dots: Box<Dots>,
+        inside: Arc<FloatTexture>,
+        outside: Arc<FloatTexture>,
+    },
+    /// pbrt-v4 `fbm`, `wrinkled` and `windy`.
+    Noise(Box<NoiseTexture>),
 }
 
 impl FloatTexture {
@@ -180,6 +194,19 @@ impl FloatTexture {
                     tex1.evaluate(ctx)
                 }
             }
+            FloatTexture::Bilerp(b) => b.evaluate(ctx),
+            FloatTexture::Dots {
+                dots,
+                inside,
+                outside,
+            } => {
+                if dots.inside(ctx) {
+                    inside.evaluate(ctx)
+                } else {
+                    outside.evaluate(ctx)
+                }
+            }
+            FloatTexture::Noise(t) => t.evaluate(ctx),
         }
     }
 }
@@ -213,6 +240,16 @@ pub enum SpectrumTexture {
         tex1: Arc<SpectrumTexture>,
         tex2: Arc<SpectrumTexture>,
     },
+    /// pbrt-v4 `bilerp` over four spectra of the parameter's kind.
+    Bilerp(Box<SpectrumBilerp>),
+    /// pbrt-v4 `dots`.
+    Dots {
+        dots: Box<Dots>,
+        inside: Arc<SpectrumTexture>,
+        outside: Arc<SpectrumTexture>,
+    },
+    /// pbrt-v4 `marble`, always upsampled as an albedo (as pbrt-v4 does).
+    Marble(Box<Marble>),
 }
 
 impl From<Spectrum> for SpectrumTexture {
@@ -299,6 +336,19 @@ impl SpectrumTexture {
                     tex1.evaluate(ctx, lambda)
                 }
             }
+            SpectrumTexture::Bilerp(b) => b.evaluate(ctx, lambda),
+            SpectrumTexture::Dots {
+                dots,
+                inside,
+                outside,
+            } => {
+                if dots.inside(ctx) {
+                    inside.evaluate(ctx, lambda)
+                } else {
+                    outside.evaluate(ctx, lambda)
+                }
+            }
+            SpectrumTexture::Marble(m) => m.evaluate(ctx, lambda),
         }
     }
 }
@@ -431,5 +481,20 @@ mod tests {
             ..*lookup(1.0, true)
         }));
         assert!((f.evaluate(&at(Vec2::new(0.5, 0.75))) - 2.0 / 3.0).abs() < 1e-6);
+    }
+
+    /// The procedural cases are boxed so that the enums, and with them every
+    /// material's constant case, keep the size they had without them.
+    #[test]
+    fn procedural_cases_do_not_grow_the_enums() {
+        use std::mem::size_of;
+        // A float texture is as large as its direction mix (two pointers and a vector);
+        // a spectrum texture as its constant spectrum, plus the tag.
+        assert!(
+            size_of::<FloatTexture>() <= 32,
+            "{}",
+            size_of::<FloatTexture>()
+        );
+        assert!(size_of::<SpectrumTexture>() <= size_of::<Spectrum>() + 8);
     }
 }

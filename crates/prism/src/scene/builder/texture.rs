@@ -12,8 +12,9 @@ use super::*;
 use crate::imageio::read_image;
 use crate::scene::pbrt::{FloatOrTexture, SpectrumOrTexture};
 use crate::texture::{
-    Checkerboard, ColorEncoding, FloatTexture, ImageFilter, ImageLookup, SpectrumTexture, TexImage,
-    TextureMapping2D, TextureMapping3D, WrapMode,
+    Checkerboard, ColorEncoding, Dots, FloatBilerp, FloatTexture, ImageFilter, ImageLookup, Marble,
+    NoiseTexture, SpectrumBilerp, SpectrumTexture, TexImage, TextureMapping2D, TextureMapping3D,
+    WrapMode,
 };
 
 const TEXTURE_CLASSES: &[&str] = &[
@@ -23,12 +24,23 @@ const TEXTURE_CLASSES: &[&str] = &[
     "directionmix",
     "checkerboard",
     "imagemap",
+    "bilerp",
+    "dots",
+    "fbm",
+    "wrinkled",
+    "windy",
+    "marble",
 ];
 
 /// pbrt-v4 texture classes prism does not have yet.
-const UNSUPPORTED_CLASSES: &[&str] = &[
-    "bilerp", "dots", "fbm", "wrinkled", "windy", "marble", "ptex",
-];
+const UNSUPPORTED_CLASSES: &[&str] = &["ptex"];
+
+/// pbrt-v4's float-only classes (`FloatTexture::Create` has them, `SpectrumTexture::Create`
+/// does not).
+const FLOAT_ONLY_CLASSES: &[&str] = &["fbm", "wrinkled", "windy"];
+
+/// pbrt-v4's spectrum-only class.
+const SPECTRUM_ONLY_CLASSES: &[&str] = &["marble"];
 
 #[derive(Clone, Debug)]
 struct SpectrumDesc {
@@ -175,9 +187,27 @@ impl Builder {
         Ok(())
     }
 
-    fn class_error(&mut self, class: &str, loc: &Loc) -> SceneResult<()> {
+    /// A class that `float_texture_from` (`spectrum` false) or `spectrum_texture_from`
+    /// does not build: unsupported, of the other type only, or unknown (the last two are
+    /// warnings when lenient, as pbrt-v4 does not know the class for that type).
+    fn class_error(&mut self, class: &str, spectrum: bool, loc: &Loc) -> SceneResult<()> {
         if UNSUPPORTED_CLASSES.contains(&class) {
             return Err(self.unsupported(loc, &format!("the \"{class}\" texture")));
+        }
+        let (this, other, other_only) = if spectrum {
+            ("spectrum", "float", FLOAT_ONLY_CLASSES)
+        } else {
+            ("float", "spectrum", SPECTRUM_ONLY_CLASSES)
+        };
+        if other_only.contains(&class) {
+            let msg = format!(
+                "the \"{class}\" texture is a {other} texture in pbrt-v4 (it has no {this} \"{class}\")"
+            );
+            if self.opts.lenient {
+                self.warn(loc, format!("{msg}; ignored"));
+                return Ok(());
+            }
+            return Err(SceneError::at(loc, msg));
         }
         self.unknown_type("texture", class, TEXTURE_CLASSES, loc)
     }
@@ -216,8 +246,35 @@ impl Builder {
                 render_from_texture,
                 loc,
             )?)),
+            "bilerp" => FloatTexture::Bilerp(Box::new(FloatBilerp {
+                mapping: mapping_2d(params, render_from_texture, loc)?,
+                v00: params.get_one_float("v00", 0.0)?,
+                v01: params.get_one_float("v01", 1.0)?,
+                v10: params.get_one_float("v10", 0.0)?,
+                v11: params.get_one_float("v11", 1.0)?,
+            })),
+            "dots" => FloatTexture::Dots {
+                dots: Box::new(Dots {
+                    mapping: mapping_2d(params, render_from_texture, loc)?,
+                }),
+                inside: tex(self, "inside", 1.0)?,
+                outside: tex(self, "outside", 0.0)?,
+            },
+            "fbm" => FloatTexture::Noise(Box::new(NoiseTexture::Fbm {
+                mapping: mapping_3d(render_from_texture),
+                octaves: params.get_one_int("octaves", 8)?,
+                omega: params.get_one_float("roughness", 0.5)?,
+            })),
+            "wrinkled" => FloatTexture::Noise(Box::new(NoiseTexture::Wrinkled {
+                mapping: mapping_3d(render_from_texture),
+                octaves: params.get_one_int("octaves", 8)?,
+                omega: params.get_one_float("roughness", 0.5)?,
+            })),
+            "windy" => FloatTexture::Noise(Box::new(NoiseTexture::Windy {
+                mapping: mapping_3d(render_from_texture),
+            })),
             other => {
-                self.class_error(other, loc)?;
+                self.class_error(other, false, loc)?;
                 return Ok(None);
             }
         }))
@@ -264,8 +321,35 @@ impl Builder {
                 lookup: Box::new(self.image_lookup(params, render_from_texture, loc)?),
                 kind,
             },
+            "bilerp" => {
+                let corner = |b: &Self, name: &str, default: f32| -> SceneResult<Spectrum> {
+                    Ok(b.spectrum(params, name, kind)?
+                        .unwrap_or(Spectrum::Constant(default)))
+                };
+                SpectrumTexture::Bilerp(Box::new(SpectrumBilerp {
+                    mapping: mapping_2d(params, render_from_texture, loc)?,
+                    v00: corner(self, "v00", 0.0)?,
+                    v01: corner(self, "v01", 1.0)?,
+                    v10: corner(self, "v10", 0.0)?,
+                    v11: corner(self, "v11", 1.0)?,
+                }))
+            }
+            "dots" => SpectrumTexture::Dots {
+                dots: Box::new(Dots {
+                    mapping: mapping_2d(params, render_from_texture, loc)?,
+                }),
+                inside: tex(self, "inside", 1.0)?,
+                outside: tex(self, "outside", 0.0)?,
+            },
+            "marble" => SpectrumTexture::Marble(Box::new(Marble {
+                mapping: mapping_3d(render_from_texture),
+                octaves: params.get_one_int("octaves", 8)?,
+                omega: params.get_one_float("roughness", 0.5)?,
+                scale: params.get_one_float("scale", 1.0)?,
+                variation: params.get_one_float("variation", 0.2)?,
+            })),
             other => {
-                self.class_error(other, loc)?;
+                self.class_error(other, true, loc)?;
                 return Ok(None);
             }
         }))
@@ -486,6 +570,14 @@ fn mapping_2d(
     })
 }
 
+/// pbrt-v4 `TextureMapping3D::Create`: texture space is the space of the CTM at the
+/// `Texture` directive.
+fn mapping_3d(render_from_texture: &Transform) -> TextureMapping3D {
+    TextureMapping3D {
+        texture_from_render: render_from_texture.inverse(),
+    }
+}
+
 fn checkerboard(
     params: &ParamSet,
     render_from_texture: &Transform,
@@ -497,9 +589,7 @@ fn checkerboard(
             render_from_texture,
             loc,
         )?)),
-        3 => Ok(Checkerboard::Solid(TextureMapping3D {
-            texture_from_render: render_from_texture.inverse(),
-        })),
+        3 => Ok(Checkerboard::Solid(mapping_3d(render_from_texture))),
         d => Err(SceneError::at(
             &params.loc_of("dimension").unwrap_or_else(|| loc.clone()),
             format!("{d}-dimensional checkerboard (pbrt has 2 and 3)"),
