@@ -515,19 +515,27 @@ WorldBegin
     ));
     let mean = lum.iter().sum::<f64>() / lum.len() as f64;
     assert!((mean - 0.75).abs() < 0.0292, "{mean}");
-    // Shadows: a distant light of irradiance E = pi straight down onto a floor at z = -1
-    // (rho 0.5, radiance 0.5) through the masked quad at z = 0, seen by the camera
-    // through nothing else (the quad is alpha 0 where the light passes it, and the
-    // camera rays, from above, see the quad's opaque right half as black).
-    let (lum, w) = render_lum(&format!(
-        "LightSource \"distant\" \"point3 from\" [0 0 1] \"point3 to\" [0 0 0] \"rgb L\" [{pi} {pi} {pi}]\n\
-         Material \"diffuse\" \"rgb reflectance\" [0.5 0.5 0.5]\n\
-         Shape \"trianglemesh\" \"integer indices\" [0 1 2 0 2 3]\n\
-         \"point3 P\" [-9 -9 -1  9 -9 -1  9 9 -1  -9 9 -1]\n{mask}\n{}",
-        quad("\"texture alpha\" \"m\"", 0.0),
-        pi = std::f32::consts::PI
-    ));
+    // Shadows: a distant light of irradiance E = pi onto a floor at z = -1 (rho 0.5)
+    // through the masked quad at z = 0. The camera, from above, sees the quad's opaque
+    // half as black and the floor through the other half. Straight down, the light
+    // reaches that floor through the open half (radiance 0.5); from 45 degrees over +x
+    // it comes through the opaque half (a floor point at x reaches z = 0 at x + 1), so
+    // the same floor is in shadow: exactly 0.
+    let shadow_scene = |from: &str| {
+        format!(
+            "LightSource \"distant\" \"point3 from\" [{from}] \"point3 to\" [0 0 0] \
+             \"rgb L\" [{pi} {pi} {pi}]\n\
+             Material \"diffuse\" \"rgb reflectance\" [0.5 0.5 0.5]\n\
+             Shape \"trianglemesh\" \"integer indices\" [0 1 2 0 2 3]\n\
+             \"point3 P\" [-9 -9 -1  9 -9 -1  9 9 -1  -9 9 -1]\n{mask}\n{}",
+            quad("\"texture alpha\" \"m\"", 0.0),
+            pi = std::f32::consts::PI
+        )
+    };
+    let (lum, w) = render_lum(&shadow_scene("0 0 1"));
     check_halves(&lum, w, 0.5);
+    let (lum, _) = render_lum(&shadow_scene("1 0 1"));
+    assert!(lum.iter().all(|&l| l == 0.0), "{lum:?}");
     std::fs::remove_dir_all(&d).unwrap();
 }
 

@@ -557,10 +557,9 @@ fn normal_map_tilts_the_shading_normal_in_the_tangent_frame() {
     std::fs::remove_dir_all(&d).unwrap();
 }
 
-/// A normal map of a texel pointing away from the surface turns the shading normal to
-/// the geometric normal's side (pbrt-v4 `SetShadingGeometry` face-forwards it); a map
-/// that cannot be read is an error at its parameter; and "mix" and "interface" take no
-/// normal map in pbrt-v4, so there it is an unused parameter.
+/// A map that cannot be read is an error at its parameter, on any material (pbrt-v4
+/// loads every material's normal map); "mix" and "interface" then ignore it (with a
+/// warning), and they take no "displacement", which is an unused parameter there.
 #[test]
 fn normal_map_errors_and_mix_materials() {
     let d = dir("normalmap-errors");
@@ -575,13 +574,39 @@ fn normal_map_errors_and_mix_materials() {
     );
     for m in [
         "Material \"interface\" \"float displacement\" 0.1",
+        "MakeNamedMaterial \"a\" \"string type\" \"diffuse\"\n\
+         Material \"mix\" \"string materials\" [\"a\" \"a\"] \"float displacement\" 0.1",
+    ] {
+        let e = err(m, &d);
+        assert!(
+            e.contains("unknown parameter") && e.contains("displacement"),
+            "{e}"
+        );
+    }
+    for m in [
         "Material \"interface\" \"string normalmap\" \"n.png\"",
         "MakeNamedMaterial \"a\" \"string type\" \"diffuse\"\n\
          Material \"mix\" \"string materials\" [\"a\" \"a\"] \"string normalmap\" \"n.png\"",
     ] {
-        let e = err(m, &d);
-        assert!(e.contains("normalmap") || e.contains("displacement"), "{e}");
+        let l = world(&format!("{m}\n{TRI}"), &d);
+        assert!(
+            l.warnings
+                .iter()
+                .any(|w| w.to_string().contains("ignores \"normalmap\"")),
+            "{:?}",
+            l.warnings
+        );
+        let mat = &l.scene.materials[l.scene.mesh_info[0].material as usize];
+        assert!(
+            matches!(mat, Material::Interface | Material::Mix(_)),
+            "{mat:?}"
+        );
     }
+    let e = err(
+        "Material \"interface\" \"string normalmap\" \"missing.png\"",
+        &d,
+    );
+    assert!(e.contains("missing.png"), "{e}");
     let l = world(
         &format!("Material \"coateddiffuse\" \"string normalmap\" \"n.png\"\n{TRI}"),
         &d,

@@ -124,9 +124,11 @@ pub fn li(
         if bs.is_transmission() {
             eta_scale *= bs.eta * bs.eta;
         }
+        // Light sampling saw the BSDF's (possibly perturbed) shading normal (pbrt-v4's
+        // LightSampleContext after GetBSDF).
         prev = PrevVertex {
             p: si.hit.p,
-            n: si.hit.ns,
+            n: bsdf.normal(),
             pdf_bsdf,
             specular: bs.is_specular(),
         };
@@ -209,7 +211,8 @@ fn sample_ld(
         return SampledSpectrum::ZERO;
     };
     let light = &scene.lights[li];
-    let Some(ls) = light.sample_li(&scene.shapes, p_ref, si.hit.ns, u, lambda, true, time) else {
+    let Some(ls) = light.sample_li(&scene.shapes, p_ref, bsdf.normal(), u, lambda, true, time)
+    else {
         return SampledSpectrum::ZERO;
     };
     let (f, p_b, cos) = bsdf.eval_with_local_wo(wo, ls.wi, TransportMode::Radiance);

@@ -356,9 +356,10 @@ pub fn li(
         if bs.is_transmission() {
             eta_scale *= bs.eta * bs.eta;
         }
+        // Light sampling saw the BSDF's (possibly perturbed) shading normal.
         prev = PrevVertex {
             p: si.hit.p,
-            n: si.hit.ns,
+            n: bsdf.normal(),
         };
         medium = si.media.medium_towards(si.hit.n, bs.wi, medium);
         ray = Ray {
@@ -404,7 +405,9 @@ fn sample_ld(
     let ul = sampler.get_1d();
     let u = sampler.get_2d();
     let (p_ref, n_ref) = match *scatter {
-        Scatter::Surface { si, flags, .. } => {
+        Scatter::Surface {
+            si, bsdf, flags, ..
+        } => {
             // The reference point sits on the side the light may arrive from.
             let p = if flags.is_reflective() && !flags.is_transmissive() {
                 offset_ray_origin(si.hit.p, si.hit.n, si.wo)
@@ -413,7 +416,7 @@ fn sample_ld(
             } else {
                 si.hit.p
             };
-            (p, si.hit.ns)
+            (p, bsdf.normal())
         }
         Scatter::Medium { p, .. } => (p, Vec3::ZERO),
     };

@@ -369,6 +369,12 @@ impl<'a> Bsdf<'a> {
         Self { frame, bxdf }
     }
 
+    /// The shading normal (the one given to `new`).
+    #[inline]
+    pub fn normal(&self) -> Vec3 {
+        self.frame.z
+    }
+
     #[inline]
     pub fn frame(&self) -> &Frame {
         &self.frame

@@ -273,8 +273,8 @@ fn bump_frame(displacement: &FloatTexture, hit: &SurfaceHit, d: &Differentials) 
 }
 
 /// pbrt-v4's `NormalMap`: the mapped normal in the frame whose x axis is dp/du made
-/// orthogonal to the shading normal, the tangent made orthogonal to the mapped normal,
-/// and the normal turned to the geometric normal's side. A map texel of no direction
+/// orthogonal to the shading normal, the tangent (that x axis) made orthogonal to the
+/// mapped normal, and the normal turned to the geometric normal's side. A map texel of no direction
 /// (all channels 0.5) keeps the surface's own frame.
 #[inline]
 fn normal_map_frame(map: &ImageLookup, hit: &SurfaceHit) -> (Vec3, Vec3) {
@@ -290,7 +290,10 @@ fn normal_map_frame(map: &ImageLookup, hit: &SurfaceHit) -> (Vec3, Vec3) {
     if ns == Vec3::ZERO {
         return (hit.ns, hit.dpdu);
     }
-    let dpdu = (hit.dpdu - ns * hit.dpdu.dot(ns)).normalize_or_zero();
+    // pbrt-v4 makes the shading dp/du orthogonal to the shading normal first
+    // (`ss = cross(ts, ns)` for a triangle with normals): the frame's x.
+    let t = frame.x;
+    let dpdu = (t - ns * t.dot(ns)).normalize_or_zero();
     let ns = if ns.dot(hit.n) < 0.0 { -ns } else { ns };
     if dpdu == Vec3::ZERO {
         return (ns, Frame::from_z(ns).x);
@@ -654,8 +657,11 @@ mod tests {
         assert!(dpdu.abs_diff_eq(t, 1e-6), "{dpdu}");
         let (ns, dpdu) = normal_mapped([1.0, 0.5, 1.0]).shading_frame(&h, no_differentials);
         assert!(ns.abs_diff_eq((t + h.n).normalize(), 1e-6), "{ns}");
-        assert!(dpdu.dot(ns).abs() < 1e-6 && (dpdu.length() - 1.0).abs() < 1e-6);
-        let (ns, _) = normal_mapped([0.5, 1.0, 1.0]).shading_frame(&h, no_differentials);
+        // The tangent is the frame's x (not the raw dp/du) made orthogonal to the new
+        // normal.
+        assert!(dpdu.abs_diff_eq((t - h.n).normalize(), 1e-6), "{dpdu}");
+        let (ns, dpdu) = normal_mapped([0.5, 1.0, 1.0]).shading_frame(&h, no_differentials);
+        assert!(dpdu.abs_diff_eq(t, 1e-6), "{dpdu}");
         assert!(
             ns.abs_diff_eq((h.n.cross(t) + h.n).normalize(), 1e-6),
             "{ns}"

@@ -695,10 +695,14 @@ mod differential_tests {
         ] {
             check(shape, m.point(p_obj));
         }
-        // A sphere's outward normal is p / r, so dn/du = dp/du / r (Weingarten).
-        let d = sphere.differentials(m.point(Vec3::new(0.6, 0.8, 0.5).normalize() * 1.5));
+        // A sphere's outward normal is p / r, so dn/du = dp/du / r (Weingarten), and
+        // reversing the orientation (which flips n) leaves them as they are (pbrt-v4).
+        let p = m.point(Vec3::new(0.6, 0.8, 0.5).normalize() * 1.5);
+        let d = sphere.differentials(p);
         assert!((d.dndu - d.dpdu / 1.5).abs().max_element() < 1e-5);
         assert!((d.dndv - d.dpdv / 1.5).abs().max_element() < 1e-5);
+        let reversed = Analytic::Sphere(Sphere::partial(m, 1.5, -1.0, 1.2, 300.0, true));
+        assert_eq!(reversed.differentials(p), d);
     }
 
     /// A triangle's dp/du and dp/dv reproduce its edges from its uv differences (pbrt's

@@ -162,12 +162,12 @@ impl Builder {
         self.objects.active.is_some()
     }
 
-    /// A deforming mesh: a prototype of its own, used once without a transform.
     /// The number of prototypes (objects, moving shapes and deforming meshes) so far.
     pub(super) fn prototype_count(&self) -> usize {
         self.objects.prototypes.len()
     }
 
+    /// A deforming mesh: a prototype of its own, used once without a transform.
     pub(super) fn add_deforming(&mut self, mesh: DeformingMesh, info: ShapeInfo) {
         let index = self.objects.prototypes.len() as u32;
         self.objects

@@ -54,22 +54,30 @@ impl Builder {
         loc: &Loc,
     ) -> SceneResult<Material> {
         let m = self.material_class(class, params, loc)?;
-        // pbrt-v4's scattering materials read "normalmap" and "displacement"; "mix" and
-        // "interface" do not, so there they stay unused and are reported as such.
+        // pbrt-v4 loads every material's "normalmap" (a missing file is an error), and
+        // "mix" and "interface" then ignore it; only the scattering materials read
+        // "displacement", so on those two it stays unused and is reported as such.
+        let filename = params.get_one_string("normalmap", "")?;
+        let map_loc = params.loc_of("normalmap").unwrap_or_else(|| loc.clone());
+        let map = if filename.is_empty() {
+            None
+        } else {
+            Some(self.texture_image(&filename, Some(ColorEncoding::Linear), &map_loc)?)
+        };
         if matches!(m, Material::Mix(_) | Material::Interface) {
+            if map.is_some() {
+                self.warn(
+                    &map_loc,
+                    format!("Material \"{class}\" ignores \"normalmap\" (as pbrt-v4 does)"),
+                );
+            }
             return Ok(m);
         }
         let displacement = match params.get_float_or_texture("displacement")? {
             None => None,
             Some(_) => Some(self.float_tex(params, "displacement", 0.0)?),
         };
-        let filename = params.get_one_string("normalmap", "")?;
-        let by = if !filename.is_empty() {
-            let image = self.texture_image(
-                &filename,
-                Some(ColorEncoding::Linear),
-                &params.loc_of("normalmap").unwrap_or_else(|| loc.clone()),
-            )?;
+        let by = if let Some(image) = map {
             Perturbation::NormalMap(ImageLookup {
                 image,
                 mapping: TextureMapping2D::Uv {
