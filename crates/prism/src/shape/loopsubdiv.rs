@@ -83,7 +83,8 @@ pub enum LoopError {
 #[derive(Clone, Debug)]
 pub struct Subdivision {
     pub p: Vec<Vec3>,
-    /// Unit limit normals, one per vertex (zero where the tangents are parallel).
+    /// Limit normals, one per vertex: the cross product of the limit tangents, not
+    /// normalised (as pbrt-v4; zero where the tangents are parallel).
     pub n: Vec<Vec3>,
     /// Three per triangle, each wound like the control triangle it came from.
     pub indices: Vec<u32>,
@@ -448,7 +449,9 @@ impl Mesh {
                 } else {
                     boundary_tangents(p[v], valence, r)
                 };
-                s.cross(t).normalize_or_zero()
+                // Not normalised: pbrt-v4 keeps the cross product, whose length weights
+                // the normals' interpolation across a triangle.
+                s.cross(t)
             })
             .collect();
         let indices = self.faces.iter().flat_map(|f| f.v).collect();
@@ -498,6 +501,15 @@ fn weight_boundary(vertices: &[Vertex], p: Vec3, ring: &[u32], beta: f32) -> Vec
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `s` with unit normals (the tests check directions; `subdivide` leaves lengths as
+    /// pbrt-v4 does).
+    fn unit(mut s: Subdivision) -> Subdivision {
+        for n in &mut s.n {
+            *n = n.normalize_or_zero();
+        }
+        s
+    }
     use std::collections::HashMap;
 
     /// The right-handed normal of each triangle's winding (not normalised).
@@ -594,7 +606,7 @@ mod tests {
         // Wound clockwise seen from outside, so that pbrt's limit normals face out.
         let idx = wound(&p, &tris, Vec3::ZERO, false);
         for levels in 0..=4 {
-            let s = subdivide(&p, &idx, levels).unwrap();
+            let s = unit(subdivide(&p, &idx, levels).unwrap());
             assert_eq!(
                 s.indices.len() / 3,
                 4 * 4usize.pow(levels),
@@ -633,7 +645,7 @@ mod tests {
         );
         assert_eq!(idx[..3], [0, 2, 1]);
         // Level 0, valence 3: beta = 3/16, gamma = 1 / (3 + 2) = 1/5.
-        let s = subdivide(&p, &idx, 0).unwrap();
+        let s = unit(subdivide(&p, &idx, 0).unwrap());
         let want = (1.0 - 3.0 / 5.0) * a + (b + c + d) / 5.0;
         assert!((s.p[0] - want).length() < 1e-6, "{:?} vs {want:?}", s.p[0]);
         // By symmetry the normal is radial.
@@ -653,7 +665,7 @@ mod tests {
             + odd(a, d, b, c)
             + odd(b, d, a, c);
         let want = 0.5 * m_ab + ring / 12.0;
-        let s = subdivide(&p, &idx, 1).unwrap();
+        let s = unit(subdivide(&p, &idx, 1).unwrap());
         assert!((s.p[6] - want).length() < 1e-6, "{:?} vs {want:?}", s.p[6]);
         // The edge's midpoint direction is a 2-fold symmetry axis: the normal is along it.
         assert!(
@@ -677,7 +689,7 @@ mod tests {
         let limit0 = 0.5 * p[0] + 0.1 * ring;
         let radius = limit0.length();
         for levels in 0..=4 {
-            let s = subdivide(&p, &idx, levels).unwrap();
+            let s = unit(subdivide(&p, &idx, levels).unwrap());
             assert_eq!(s.indices.len() / 3, 20 * 4usize.pow(levels));
             assert_closed(&s);
             // A vertex's limit point does not move with further subdivision (the limit
@@ -732,7 +744,7 @@ mod tests {
         let (p, idx, normal) = flat_fan();
         let d = normal.dot(p[0]);
         for levels in 0..=3 {
-            let s = subdivide(&p, &idx, levels).unwrap();
+            let s = unit(subdivide(&p, &idx, levels).unwrap());
             assert_eq!(s.indices.len() / 3, 4 * 4usize.pow(levels));
             for (i, (q, n)) in s.p.iter().zip(&s.n).enumerate() {
                 assert!((normal.dot(*q) - d).abs() < 1e-5, "levels {levels}: {q:?}");
@@ -756,13 +768,13 @@ mod tests {
             Vec3::new(0.0, 2.0, 0.0),
         ];
         let idx = [0, 1, 2];
-        let s = subdivide(&p, &idx, 0).unwrap();
+        let s = unit(subdivide(&p, &idx, 0).unwrap());
         assert!((s.p[0] - (0.6 * p[0] + 0.2 * (p[1] + p[2]))).length() < 1e-6);
         // Valence 2: T = r0 + r1 - 2 p and S = r1 - r0, all in the plane z = 0.
         assert!((s.n[0] - Vec3::NEG_Z).length() < 1e-6, "{:?}", s.n[0]);
         // One level: the corner moves by the boundary even rule 3/4, 1/8, 1/8, its
         // boundary neighbours are the edges' midpoints, and then the limit rule applies.
-        let s = subdivide(&p, &idx, 1).unwrap();
+        let s = unit(subdivide(&p, &idx, 1).unwrap());
         assert_eq!(s.indices.len(), 12);
         let corner = 0.75 * p[0] + 0.125 * (p[1] + p[2]);
         let mid = |a: Vec3, b: Vec3| 0.5 * (a + b);
@@ -774,7 +786,7 @@ mod tests {
     #[test]
     fn unused_vertices_are_dropped() {
         let p = vec![Vec3::X, Vec3::splat(9.0), Vec3::Y, Vec3::Z];
-        let s = subdivide(&p, &[0, 2, 3], 0).unwrap();
+        let s = unit(subdivide(&p, &[0, 2, 3], 0).unwrap());
         assert_eq!(s.p.len(), 3);
         assert_eq!(s.indices, [0, 1, 2]);
         assert!((s.p[1] - (0.6 * p[2] + 0.2 * (p[0] + p[3]))).length() < 1e-6);
@@ -842,7 +854,7 @@ mod tests {
         // prism's) takes for one edge; the result is no sensible surface, but the walks
         // around the vertices still end.
         let p = tetrahedron();
-        let s = subdivide(&p, &[0, 1, 2, 2, 1, 0], 2).unwrap();
+        let s = unit(subdivide(&p, &[0, 1, 2, 2, 1, 0], 2).unwrap());
         assert_eq!(s.indices.len() / 3, 32);
         assert!(s.p.iter().chain(&s.n).all(|q| q.is_finite()));
     }

@@ -44,7 +44,9 @@ impl TriangleMesh {
         let n = n
             .into_iter()
             .map(|n| {
-                let m = world_from_object.normal(n).normalize_or_zero();
+                // Not normalised: pbrt-v4 interpolates the transformed normals as
+                // they are and normalises the result.
+                let m = world_from_object.normal(n);
                 if reverse_orientation {
                     -m
                 } else {
@@ -525,6 +527,37 @@ fn edges_in_double(lanes: u32, p: [F32x8; 6], e: [F32x8; 3]) -> (F32x8, F32x8, F
 mod tests {
     use super::*;
     use crate::sampling::Pcg32;
+
+    /// pbrt-v4 interpolates vertex normals as given (a longer one weighs more) and
+    /// normalises the result, also under a transform that changes their lengths.
+    #[test]
+    fn vertex_normals_interpolate_with_their_lengths() {
+        let n = vec![Vec3::Z, Vec3::Z, Vec3::new(10.0, 0.0, 10.0)];
+        let p = vec![Vec3::ZERO, Vec3::X, Vec3::Y];
+        let m = TriangleMesh::new(
+            &Transform::IDENTITY,
+            vec![0, 1, 2],
+            p.clone(),
+            n.clone(),
+            vec![],
+            false,
+        );
+        let s = m.surface(0, 1.0 / 3.0, 1.0 / 3.0);
+        let want = (n[0] + n[1] + n[2]).normalize();
+        assert!(s.ns.abs_diff_eq(want, 1e-6), "{} vs {want}", s.ns);
+        let scale = Transform::scale(Vec3::new(1.0, 1.0, 4.0)).unwrap();
+        let m = TriangleMesh::new(
+            &scale,
+            vec![0, 1, 2],
+            p,
+            vec![Vec3::Z, Vec3::Z, Vec3::X],
+            vec![],
+            false,
+        );
+        let s = m.surface(0, 1.0 / 3.0, 1.0 / 3.0);
+        let want = (scale.normal(Vec3::Z) * 2.0 + scale.normal(Vec3::X)).normalize();
+        assert!(s.ns.abs_diff_eq(want, 1e-6), "{} vs {want}", s.ns);
+    }
 
     #[test]
     fn hits_inside_and_misses_outside() {
