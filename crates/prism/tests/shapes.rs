@@ -558,8 +558,8 @@ fn check_halves(lum: &[f64], w: usize, want: f64) {
     assert!((mean - want).abs() < tol, "{mean} +- {tol}, want {want}");
 }
 
-/// An alpha of 1 (the default) masks nothing; an alpha on an area light or from a
-/// spectrum texture is an error at the parameter.
+/// An alpha of 1 (the default) masks nothing; an alpha from a spectrum texture is an
+/// error at the parameter.
 #[test]
 fn alpha_parameter_errors() {
     let tri = "\"point3 P\" [0 0 0 1 0 0 0 1 0]";
@@ -578,11 +578,14 @@ fn alpha_parameter_errors() {
         .alpha(ShapeRef::Triangle { mesh: 0, tri: 0 })
         .is_some());
     assert!(l.scene.shapes.alpha(ShapeRef::Analytic(0)).is_some());
-    assert_error_at(
-        &format!("AreaLightSource \"diffuse\"\nShape \"trianglemesh\" \"float alpha\" 0.5 {tri}"),
-        "\"float alpha\"",
-        &["alpha", "area light"],
-    );
+    // An area light on a masked shape is masked by the same texture.
+    let l = world(&format!(
+        "AreaLightSource \"diffuse\"\nShape \"trianglemesh\" \"float alpha\" 0.5 {tri}"
+    ));
+    let Light::DiffuseArea(al) = &l.scene.lights[0] else {
+        panic!("{:?}", l.scene.lights[0])
+    };
+    assert!(al.alpha.is_some());
     assert_error_at(
         &format!("Texture \"s\" \"spectrum\" \"constant\"\nShape \"trianglemesh\" \"texture alpha\" \"s\" {tri}"),
         "\"texture alpha\"",
@@ -724,4 +727,75 @@ fn bad_loopsubdiv_shapes_are_located_errors() {
         "\"integer nlevels\"",
         &["unknown parameter", "nlevels"],
     );
+}
+
+/// pbrt-v4 masks an area light's emission by its shape's alpha: a two-sided emitter over
+/// a diffuse floor, with the mask's alpha 0 on its half at x < 0, lights the floor as an
+/// emitter of only the other half does (light samples on the masked half emit nothing,
+/// and BSDF-sampled rays pass through it), and the camera above sees the same in both:
+/// the emitting half, and the floor through the masked half. The floor's mean over the
+/// pixel columns that see it must agree within 4 standard errors of the difference.
+#[test]
+fn alpha_masks_an_area_lights_emission() {
+    let d = std::env::temp_dir().join(format!("prism-alpha-light-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    grey_png(&d.join("mask.png"), 2, 1, &[0, 255]);
+    let render_floor = |emitter: &str| -> (f64, f64) {
+        let src = format!(
+            r#"LookAt 0 0 5  0 0 0  0 1 0
+Camera "orthographic"
+Film "rgb" "integer xresolution" 16 "integer yresolution" 16
+PixelFilter "box"
+Sampler "independent" "integer pixelsamples" 64
+Integrator "path" "integer maxdepth" 1
+WorldBegin
+Material "diffuse" "rgb reflectance" [0.5 0.5 0.5]
+Shape "trianglemesh" "integer indices" [0 1 2 0 2 3]
+  "point3 P" [-9 -9 -1  9 -9 -1  9 9 -1  -9 9 -1]
+Texture "m" "float" "imagemap" "string filename" "mask.png" "string filter" "point"
+AttributeBegin
+AreaLightSource "diffuse" "rgb L" [1 1 1] "bool twosided" true
+{emitter}
+AttributeEnd
+"#
+        );
+        let scene = load_str(&src, FILE, &d, LoadOptions::default())
+            .unwrap_or_else(|e| panic!("{e}\n{src}"))
+            .scene;
+        let opts = RenderOptions {
+            spp: scene.settings.spp,
+            seed: 9,
+            time_limit: None,
+        };
+        let (film, stats) = render(&scene, &opts, &|_, _| {}, &AtomicBool::new(false));
+        assert_eq!(stats.non_finite, 0);
+        let w = film.width as usize;
+        // Image columns 10-15 see x < -0.25 (pbrt's camera puts -x on the right).
+        let floor: Vec<f64> = film
+            .to_rgb(1.0)
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| i % w >= 10)
+            .map(|(_, c)| luminance(*c) as f64)
+            .collect();
+        let n = floor.len() as f64;
+        let mean = floor.iter().sum::<f64>() / n;
+        let var = floor.iter().map(|l| (l - mean).powi(2)).sum::<f64>() / (n - 1.0);
+        (mean, var / n)
+    };
+    let masked = render_floor(
+        "Shape \"trianglemesh\" \"texture alpha\" \"m\" \"integer indices\" [0 1 2 0 2 3]\n\
+         \"point3 P\" [-1 -1 0  1 -1 0  1 1 0  -1 1 0] \"point2 uv\" [0 0  1 0  1 1  0 1]",
+    );
+    let half = render_floor(
+        "Shape \"trianglemesh\" \"integer indices\" [0 1 2 0 2 3]\n\
+         \"point3 P\" [0 -1 0  1 -1 0  1 1 0  0 1 0]",
+    );
+    let tol = 4.0 * (masked.1 + half.1).sqrt();
+    assert!(masked.0 > 0.01, "{masked:?}");
+    assert!(
+        (masked.0 - half.0).abs() < tol,
+        "masked {masked:?}, half {half:?}, tol {tol}"
+    );
+    std::fs::remove_dir_all(&d).unwrap();
 }

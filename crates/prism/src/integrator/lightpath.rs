@@ -19,6 +19,7 @@
 use super::RayCounter;
 use crate::geometry::ray::offset_ray_origin;
 use crate::geometry::Ray;
+use crate::light::Light;
 use crate::material::{Bsdf, MaterialEvalContext, TransportMode};
 use crate::sampling::Sampler;
 use crate::scene::Scene;
@@ -57,7 +58,11 @@ pub fn trace(
         // which need not face the lens).
         let p = les.p;
         if let Some(cs) = camera.sample_wi(p, u_cam, time) {
-            let le = light.area_radiance(les.n, cs.wi, lambda);
+            let uv = || match light {
+                Light::DiffuseArea(al) => scene.shapes.uv_at(al.shape, p),
+                _ => Vec2::ZERO,
+            };
+            let le = light.area_radiance(p, uv, les.n, cs.wi, lambda);
             if !le.is_zero() {
                 let l = le * (les.n.dot(cs.wi).abs() * cs.we / (pmf * les.pdf_pos * cs.pdf));
                 if unoccluded(scene, p, les.n, cs.p_lens, cs.wi, time, rays) {

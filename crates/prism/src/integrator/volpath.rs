@@ -269,7 +269,7 @@ pub fn li(
         // Emission found by the path.
         if let Some(li) = si.area_light {
             let light = &scene.lights[li as usize];
-            let le = light.area_radiance(si.hit.n, si.wo, lambda);
+            let le = light.area_radiance(si.hit.p, || si.hit.uv, si.hit.n, si.wo, lambda);
             if !le.is_zero() {
                 if depth == 0 || specular_bounce {
                     l += beta * le / r_u.average();

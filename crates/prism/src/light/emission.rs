@@ -213,6 +213,9 @@ fn area_le(
     time: f32,
 ) -> Option<LightLeSample> {
     let ss = shapes.sample_area(al.shape, u_pos)?;
+    if al.alpha_masked(ss.p, || shapes.uv_at(al.shape, ss.p)) {
+        return None;
+    }
     // A two-sided emitter picks its side with the first direction sample, reused.
     let (mut u, mut side, mut pdf_scale) = (u_dir, 1.0, 1.0);
     if al.two_sided {

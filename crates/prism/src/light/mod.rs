@@ -22,8 +22,10 @@ pub use spot::SpotLight;
 pub use volume::VolumeLight;
 
 use crate::geometry::Bounds3;
+use crate::sampling::rng::hash;
 use crate::shape::{uniform_area_pdf_to_solid_angle, ShapeRef, Shapes};
 use crate::spectrum::{SampledSpectrum, SampledWavelengths, Spectrum};
+use crate::texture::{FloatTexture, TextureEvalContext};
 use glam::{Vec2, Vec3};
 use std::f32::consts::PI;
 use std::sync::Arc;
@@ -59,6 +61,9 @@ pub struct DiffuseAreaLight {
     /// A flat triangle's vertices and oriented unit normal, copied here so sampling it
     /// touches one cache line instead of the mesh's index and vertex arrays.
     pub flat_triangle: Option<([Vec3; 3], Vec3)>,
+    /// The shape's alpha cut-out, which also masks the emission (pbrt-v4's
+    /// `DiffuseAreaLight::AlphaMasked`).
+    pub alpha: Option<Arc<FloatTexture>>,
 }
 
 impl DiffuseAreaLight {
@@ -80,7 +85,33 @@ impl DiffuseAreaLight {
             two_sided,
             area,
             flat_triangle,
+            alpha: None,
         }
+    }
+
+    /// True where the alpha cut-out hides the emission at point `p` (with surface
+    /// coordinates `uv`, computed only if the light has a cut-out): pbrt-v4 masks a
+    /// point of alpha a < 1 by a hash of its position, so with probability 1 - a,
+    /// whatever looks at it.
+    #[inline]
+    pub fn alpha_masked(&self, p: Vec3, uv: impl FnOnce() -> Vec2) -> bool {
+        let Some(alpha) = &self.alpha else {
+            return false;
+        };
+        let a = alpha.evaluate(&TextureEvalContext {
+            p,
+            n: Vec3::ZERO,
+            uv: uv(),
+        });
+        if a >= 1.0 {
+            return false;
+        }
+        if a <= 0.0 {
+            return true;
+        }
+        let words = p.to_array().map(|x| x.to_bits() as u64);
+        let u = (hash(&words) >> 40) as f32 * (1.0 / (1u64 << 24) as f32);
+        u > a
     }
 }
 
@@ -96,12 +127,25 @@ impl DiffuseAreaLight {
 }
 
 impl Light {
-    /// Radiance an area light (static or moving) emits from a point with geometric
-    /// normal `n` in direction `w`; zero for other lights.
+    /// Radiance an area light (static or moving) emits from a point `p` (surface
+    /// coordinates `uv`, asked for only under an alpha cut-out) with geometric normal
+    /// `n` in direction `w`; zero for other lights.
     #[inline]
-    pub fn area_radiance(&self, n: Vec3, w: Vec3, lambda: &SampledWavelengths) -> SampledSpectrum {
+    pub fn area_radiance(
+        &self,
+        p: Vec3,
+        uv: impl FnOnce() -> Vec2,
+        n: Vec3,
+        w: Vec3,
+        lambda: &SampledWavelengths,
+    ) -> SampledSpectrum {
         match self {
-            Light::DiffuseArea(al) => al.radiance(n, w, lambda),
+            Light::DiffuseArea(al) => {
+                if al.alpha_masked(p, uv) {
+                    return SampledSpectrum::ZERO;
+                }
+                al.radiance(n, w, lambda)
+            }
             Light::MovingArea(al) => al.radiance(n, w, lambda),
             _ => SampledSpectrum::ZERO,
         }
@@ -204,7 +248,7 @@ impl Light {
                     return None;
                 }
                 let l = al.radiance(ss.n, -wi, lambda);
-                if l.is_zero() {
+                if l.is_zero() || al.alpha_masked(ss.p, || shapes.uv_at(al.shape, ss.p)) {
                     return None;
                 }
                 Some(LightLiSample {

@@ -376,6 +376,26 @@ impl Shapes {
         }
     }
 
+    /// The (u, v) of the point `p` on `s` (a point a sampler placed there).
+    pub fn uv_at(&self, s: ShapeRef, p: Vec3) -> Vec2 {
+        match s {
+            ShapeRef::Triangle { mesh, tri } => {
+                let m = &self.meshes[mesh as usize];
+                let [p0, p1, p2] = m.vertices(tri as usize);
+                let n = (p1 - p0).cross(p2 - p0);
+                let n2 = n.length_squared();
+                if n2 == 0.0 {
+                    return m.surface(tri as usize, 0.0, 0.0).uv;
+                }
+                // Barycentrics by the signed areas of the sub-triangles opposite each vertex.
+                let b1 = (p - p0).cross(p2 - p0).dot(n) / n2;
+                let b2 = (p1 - p0).cross(p - p0).dot(n) / n2;
+                m.surface(tri as usize, b1, b2).uv
+            }
+            ShapeRef::Analytic(i) => self.analytic[i as usize].surface(p).uv,
+        }
+    }
+
     /// The alpha texture of `s`, if it has one.
     #[inline]
     pub fn alpha(&self, s: ShapeRef) -> Option<&FloatTexture> {

@@ -141,6 +141,9 @@ impl Builder {
         let motion = Arc::new(motion);
         for light in &mut self.lights[first_light..] {
             if let Light::DiffuseArea(al) = light {
+                if al.alpha.is_some() {
+                    return Err(self.unsupported(loc, "an alpha cut-out on a moving area light"));
+                }
                 *light = Light::MovingArea(Arc::new(MovingAreaLight::new(
                     proto.shapes.clone(),
                     al.shape,

@@ -80,13 +80,11 @@ impl Builder {
             return self.unmasked_shape(class, params, loc);
         };
         let at = params.loc_of("alpha").unwrap_or(loc.clone());
-        if self.gs.area_light.is_some() {
-            return Err(self.unsupported(&at, "an alpha cut-out on an area light"));
-        }
-        let (meshes, analytic, deforming) = (
+        let (meshes, analytic, deforming, lights) = (
             self.shapes.meshes.len(),
             self.shapes.analytic.len(),
             self.prototype_count(),
+            self.lights.len(),
         );
         self.unmasked_shape(class, params, loc)?;
         if self.prototype_count() != deforming {
@@ -102,6 +100,13 @@ impl Builder {
         for i in analytic..self.shapes.analytic.len() {
             self.shapes
                 .set_alpha(ShapeRef::Analytic(i as u32), alpha.clone());
+        }
+        // The shape's area lights are masked by the same texture (pbrt-v4 gives the
+        // light the shape's alpha).
+        for light in &mut self.lights[lights..] {
+            if let Light::DiffuseArea(al) = light {
+                al.alpha = Some(alpha.clone());
+            }
         }
         Ok(())
     }
