@@ -943,8 +943,9 @@ fn directive_shape_trianglemesh_indices_p_n_uv() {
         ],
     );
     assert_eq!(m.n.len(), 4);
-    // Normals by the inverse transpose, normalised: (1,1,0) under Scale 2 1 1 -> (0.5,1,0).
-    assert_vec(m.n[0], Vec3::new(0.5, 1.0, 0.0).normalize());
+    // Normals by the inverse transpose, kept unnormalised as pbrt-v4 (the interpolated
+    // normal is normalised): (1,1,0) under Scale 2 1 1 -> (0.5,1,0).
+    assert_vec(m.n[0], Vec3::new(0.5, 1.0, 0.0));
     assert_vec(m.n[1], Vec3::Z);
     assert_eq!(
         m.uv,
