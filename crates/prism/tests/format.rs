@@ -69,11 +69,6 @@ fn orthographic_rejects_fov_and_unknown_cameras_are_located() {
         &["fov"],
     );
     assert_error_at(
-        "\nCamera \"spherical\"\nWorldBegin\n",
-        "Camera",
-        &["spherical", "not supported"],
-    );
-    assert_error_at(
         "\nCamera \"pinhole\"\nWorldBegin\n",
         "Camera",
         &["pinhole", "orthographic"],
@@ -454,11 +449,6 @@ fn pbrt_types_prism_lacks_are_unsupported_not_unknown() {
             "Integrator \"bdpt\"\nWorldBegin\n",
             "Integrator",
             "Integrator \"bdpt\"",
-        ),
-        (
-            "Camera \"spherical\"\nWorldBegin\n",
-            "Camera",
-            "Camera \"spherical\"",
         ),
     ] {
         let e = assert_error_at(src, at, &[what, "not supported"]);

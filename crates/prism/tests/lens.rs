@@ -449,3 +449,119 @@ fn pbrt_double_gauss_matches_paraxial_optics() {
     assert!((bfd_prism - bfd).abs() < 1e-4 * bfd, "{bfd_prism} vs {bfd}");
     assert!((efl - 50.0).abs() < 2.0, "a 50 mm lens: {efl}");
 }
+
+/// pbrt-v4's spherical camera: every pixel looks along its direction of the map, with
+/// the map's z axis turned to camera space's up. A camera at the origin looking along
+/// world +z (up +y) sees a two-sided emitter filling the half-space beyond the plane at
+/// distance 1 along `axis`: pixels whose direction (the pixel centre's, recomputed here
+/// from pbrt-v4's formulas) points into that half-space by more than `margin` (which
+/// covers the pixel's footprint) see the emitter (luminance above 0.5), and those
+/// pointing away by as much see nothing (exactly 0).
+#[test]
+fn spherical_camera_maps_pixels_to_pbrt_directions() {
+    use prism::light::mapping::equal_area_square_to_sphere;
+    use std::f32::consts::PI;
+    let equirect = |uv: Vec2| {
+        let (theta, phi) = (PI * uv.y, 2.0 * PI * uv.x);
+        glam::Vec3::new(
+            theta.sin() * phi.cos(),
+            theta.cos(),
+            theta.sin() * phi.sin(),
+        )
+    };
+    let equal_area = |uv: Vec2| {
+        let d = equal_area_square_to_sphere(uv);
+        glam::Vec3::new(d.x, d.z, d.y)
+    };
+    let cases: [(&str, (u32, u32), &dyn Fn(Vec2) -> glam::Vec3, f32); 2] = [
+        ("equirectangular", (64, 32), &equirect, 0.2),
+        ("equalarea", (32, 32), &equal_area, 0.3),
+    ];
+    for (mapping, (w, h), dir, margin) in cases {
+        for axis in [
+            [0.0f32, 0.0, 1.0],
+            [0.0, 1.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 0.0, -1.0],
+        ] {
+            let a = glam::Vec3::from_array(axis);
+            // The emitter: a square of half-side 1000 on the plane d . a = 1.
+            let f = prism::geometry::Frame::from_z(a);
+            let corner = |sx: f32, sy: f32| a + (f.x * sx + f.y * sy) * 1000.0;
+            let quad: Vec<String> = [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)]
+                .iter()
+                .map(|&(sx, sy)| {
+                    let p = corner(sx, sy);
+                    format!("{} {} {}", p.x, p.y, p.z)
+                })
+                .collect();
+            let src = format!(
+                r#"LookAt 0 0 0  0 0 1  0 1 0
+Camera "spherical" "string mapping" "{mapping}"
+Film "rgb" "integer xresolution" {w} "integer yresolution" {h}
+PixelFilter "box"
+Sampler "independent" "integer pixelsamples" 16
+Integrator "path" "integer maxdepth" 1
+WorldBegin
+AreaLightSource "diffuse" "rgb L" [1 1 1] "bool twosided" true
+Shape "trianglemesh" "integer indices" [0 1 2 0 2 3] "point3 P" [{}]
+"#,
+                quad.join("  ")
+            );
+            let scene = load_str(&src, "s.pbrt", Path::new("."), LoadOptions::default())
+                .unwrap_or_else(|e| panic!("{e}"))
+                .scene;
+            let opts = RenderOptions {
+                spp: scene.settings.spp,
+                seed: 1,
+                time_limit: None,
+            };
+            let (film, _) = render(&scene, &opts, &|_, _| {}, &AtomicBool::new(false));
+            let rgb = film.to_rgb(1.0);
+            let (mut lit, mut dark) = (0, 0);
+            for y in 0..h {
+                for x in 0..w {
+                    let uv = Vec2::new((x as f32 + 0.5) / w as f32, (y as f32 + 0.5) / h as f32);
+                    let c = dir(uv).dot(a);
+                    let l = luminance(rgb[(y * w + x) as usize]);
+                    if c > margin {
+                        assert!(l > 0.5, "{mapping} axis {axis:?} pixel ({x}, {y}): {l}");
+                        lit += 1;
+                    } else if c < -margin {
+                        assert_eq!(l, 0.0, "{mapping} axis {axis:?} pixel ({x}, {y})");
+                        dark += 1;
+                    }
+                }
+            }
+            assert!(
+                lit > (w * h / 4) as usize && dark > (w * h / 4) as usize,
+                "{lit} {dark}"
+            );
+        }
+    }
+}
+
+/// An unknown mapping is an error at its parameter; pbrt-v4's ignored lens and screen
+/// parameters are accepted, `fov` is not (pbrt-v4 leaves it unused).
+#[test]
+fn spherical_camera_parameters() {
+    let load = |cam: &str| {
+        load_str(
+            &format!("Camera \"spherical\" {cam}\nWorldBegin\n"),
+            "s.pbrt",
+            Path::new("."),
+            LoadOptions::default(),
+        )
+        .map(|_| ())
+        .map_err(|e| e.to_string())
+    };
+    let e = load("\"string mapping\" \"cubemap\"").unwrap_err();
+    assert!(
+        e.starts_with("s.pbrt:1:20: ") && e.contains("cubemap"),
+        "{e}"
+    );
+    load("\"float lensradius\" 0.1 \"float focaldistance\" 3 \"float frameaspectratio\" 2 \"float screenwindow\" [-1 1 -1 1]")
+        .unwrap();
+    let e = load("\"float fov\" 45").unwrap_err();
+    assert!(e.contains("fov"), "{e}");
+}

@@ -3,7 +3,8 @@
 //! the shorter image axis; an optional thin lens gives depth of field, parametrised as
 //! pbrt's (lens radius, focal distance) or physically (`physical.rs`), with a circular,
 //! polygonal or image aperture (`aperture.rs`); and pbrt-v4's realistic camera, a traced
-//! lens system (`realistic.rs`, section 5.3).
+//! lens system (`realistic.rs`, section 5.3); and pbrt-v4's spherical camera, which maps
+//! the image to all directions around a point.
 
 mod aperture;
 mod physical;
@@ -14,8 +15,10 @@ pub use physical::PhysicalLens;
 pub use realistic::LensSystem;
 
 use crate::geometry::{AnimatedTransform, Ray, Transform};
+use crate::light::mapping::equal_area_square_to_sphere;
 use crate::spectrum::SampledWavelengths;
 use glam::{Vec2, Vec3};
+use std::f32::consts::PI;
 use std::sync::Arc;
 
 /// Film-plane and lens samples for one camera ray.
@@ -59,6 +62,57 @@ pub enum Projection {
     Perspective,
     /// Rays leave the screen window on the z = 0 plane along +z.
     Orthographic,
+    /// pbrt-v4's `SphericalCamera`: rays leave the origin in every direction, the image
+    /// being a map of the sphere of directions.
+    Spherical(SphericalMapping),
+}
+
+/// How a spherical camera's image maps to directions (pbrt-v4's `"string mapping"`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SphericalMapping {
+    /// Clarberg's equal-area octahedral map of the (square) image (`"equalarea"`).
+    EqualArea,
+    /// Longitude along x (phi = 2 pi u), colatitude down y (theta = pi v)
+    /// (`"equirectangular"`).
+    EquiRectangular,
+}
+
+impl SphericalMapping {
+    /// The camera-space direction of image point `uv` (in [0, 1]^2 from the top left,
+    /// beyond it by the filter's margin), pbrt-v4's `SphericalCamera::GenerateRay`: the
+    /// map's z axis is camera space's y (up), so the image's top is up.
+    pub fn direction(self, uv: Vec2) -> Vec3 {
+        let d = match self {
+            SphericalMapping::EquiRectangular => {
+                let (theta, phi) = (PI * uv.y, 2.0 * PI * uv.x);
+                let (sin_t, cos_t) = theta.sin_cos();
+                let (sin_p, cos_p) = phi.sin_cos();
+                Vec3::new(sin_t * cos_p, sin_t * sin_p, cos_t)
+            }
+            SphericalMapping::EqualArea => equal_area_square_to_sphere(wrap_equal_area_square(uv)),
+        };
+        Vec3::new(d.x, d.z, d.y)
+    }
+}
+
+/// pbrt-v4's `WrapEqualAreaSquare`: a point beyond the square's edge, folded back in
+/// where the octahedral map continues across that edge.
+fn wrap_equal_area_square(mut uv: Vec2) -> Vec2 {
+    if uv.x < 0.0 {
+        uv.x = -uv.x;
+        uv.y = 1.0 - uv.y;
+    } else if uv.x > 1.0 {
+        uv.x = 2.0 - uv.x;
+        uv.y = 1.0 - uv.y;
+    }
+    if uv.y < 0.0 {
+        uv.x = 1.0 - uv.x;
+        uv.y = -uv.y;
+    } else if uv.y > 1.0 {
+        uv.x = 1.0 - uv.x;
+        uv.y = 2.0 - uv.y;
+    }
+    uv
 }
 
 /// A projective camera (perspective or orthographic) with an optional thin lens.
@@ -181,6 +235,24 @@ impl Camera {
         }
     }
 
+    /// pbrt-v4's spherical camera, at the origin of camera space.
+    pub fn spherical(
+        world_from_camera: Transform,
+        resolution: (u32, u32),
+        mapping: SphericalMapping,
+    ) -> Self {
+        Self {
+            projection: Projection::Spherical(mapping),
+            ..Self::orthographic(
+                world_from_camera,
+                resolution,
+                Self::default_screen(resolution),
+                0.0,
+                1.0,
+            )
+        }
+    }
+
     /// pbrt-v4's realistic camera with the focused `lens`. Its `generate_ray` is the
     /// paraxial pinhole equivalent (the film seen from the film-side principal plane at
     /// the design wavelength); rendering uses `sample_ray`.
@@ -256,6 +328,8 @@ impl Camera {
         let (mut o, mut d) = match self.projection {
             Projection::Perspective => (Vec3::ZERO, Vec3::new(sx, sy, 1.0)),
             Projection::Orthographic => (Vec3::new(sx, sy, 0.0), Vec3::Z),
+            // No lens (lens_radius is 0).
+            Projection::Spherical(m) => (Vec3::ZERO, m.direction(Vec2::new(fx, fy))),
         };
         if self.lens_radius > 0.0 {
             // Every ray through this film point meets the others on the plane of focus,

@@ -10,7 +10,7 @@ use super::pbrt::{
 use super::{
     IntegratorKind, Loc, RenderSettings, Scene, SceneError, SceneResult, ShapeInfo, Warning,
 };
-use crate::camera::Camera;
+use crate::camera::{Camera, SphericalMapping};
 use crate::film::Filter;
 use crate::geometry::Transform;
 use crate::light::{spectrum_to_photometric, DiffuseAreaLight, Light, PointLight};

@@ -109,17 +109,14 @@ impl Builder {
             Some((medium, at)) => self.medium_id("Camera", &medium, Some(&at), &cam.loc)?,
             None => MediumId::VACUUM,
         };
-        if cam.name == "spherical" {
-            // Surveying, the scene is read on with a perspective camera.
-            self.on_unsupported(self.unsupported(&cam.loc, &format!("Camera \"{}\"", cam.name)))?;
-        } else if !matches!(
+        if !matches!(
             cam.name.as_str(),
-            "perspective" | "orthographic" | "realistic"
+            "perspective" | "orthographic" | "realistic" | "spherical"
         ) {
             return Err(SceneError::at(
                 &cam.loc,
                 format!(
-                    "unknown camera \"{}\" (prism has \"perspective\", \"orthographic\", \"realistic\")",
+                    "unknown camera \"{}\" (prism has \"perspective\", \"orthographic\", \"realistic\", \"spherical\")",
                     cam.name
                 ),
             ));
@@ -157,9 +154,31 @@ impl Builder {
         } else {
             None
         };
-        let lens = match realistic {
-            Some(_) => super::camera::Lens::pinhole(),
-            None => self.camera_lens(cp, &cam.loc, &cam.name)?,
+        let spherical = if cam.name == "spherical" {
+            // pbrt-v4 reads a spherical camera's lens and screen parameters and ignores
+            // them.
+            let _ = cp.get_one_float("lensradius", 0.0)?;
+            let _ = cp.get_one_float("focaldistance", 1e30)?;
+            let m = cp.get_one_string("mapping", "equalarea")?;
+            Some(match m.as_str() {
+                "equalarea" => SphericalMapping::EqualArea,
+                "equirectangular" => SphericalMapping::EquiRectangular,
+                _ => {
+                    return Err(SceneError::at(
+                        &cp.loc_of("mapping").unwrap_or(cam.loc.clone()),
+                        format!(
+                            "unknown spherical mapping \"{m}\" (pbrt-v4 has \"equalarea\" and \"equirectangular\")"
+                        ),
+                    ))
+                }
+            })
+        } else {
+            None
+        };
+        let lens = if realistic.is_some() || spherical.is_some() {
+            super::camera::Lens::pinhole()
+        } else {
+            self.camera_lens(cp, &cam.loc, &cam.name)?
         };
         let mut screen = Camera::default_screen(resolution);
         let frame = cp.get_one_float("frameaspectratio", -1.0)?;
@@ -182,7 +201,9 @@ impl Builder {
         }
         self.check_unused(&cam.params, &format!("Camera \"{}\"", cam.name))?;
         let world_from_camera = cam.camera_from_world.inverse().start();
-        let mut camera = if let Some(lens) = realistic {
+        let mut camera = if let Some(mapping) = spherical {
+            Camera::spherical(world_from_camera, resolution, mapping)
+        } else if let Some(lens) = realistic {
             Camera::realistic(world_from_camera, resolution, lens)
         } else if let Some(physical) = &lens.physical {
             // The frame's aspect: the image's, or frameaspectratio's.
