@@ -31,6 +31,8 @@ use std::f64::consts::PI;
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
 
+use crate::common::grey_png;
+
 const FILE: &str = "shapes.pbrt";
 
 fn try_load(src: &str) -> Result<Loaded, String> {
@@ -431,19 +433,6 @@ fn analytic_shapes_are_in_the_scene_table() {
         .collect();
     assert_eq!(kinds, ["sphere", "disk", "cylinder"]);
     assert_eq!(l.scene.accel.primitive_count(), 3);
-}
-
-/// Writes an 8-bit grey PNG of `w` x `h` pixels (row-major from the top).
-fn grey_png(path: &Path, w: u32, h: u32, bytes: &[u8]) {
-    image::save_buffer_with_format(
-        path,
-        bytes,
-        w,
-        h,
-        image::ColorType::L8,
-        image::ImageFormat::Png,
-    )
-    .unwrap();
 }
 
 /// pbrt-v4's alpha cut-outs: a black quad masked by an image (alpha 0 where u < 1/2, at

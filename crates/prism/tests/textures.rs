@@ -12,6 +12,8 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
+use crate::common::grey_png;
+
 const FILE: &str = "t.pbrt";
 const TRI: &str = r#"Shape "trianglemesh" "point3 P" [ 0 0 0  1 0 0  0 1 0 ]"#;
 
@@ -476,10 +478,10 @@ Shape "trianglemesh" "integer indices" [0 1 2 0 2 3]
 }
 
 /// Renders a unit-reflectance quad in z = 0 (u along +x, v along +y, (0, 0) to (1, 1)
-/// in the view) seen straight on
-/// by an orthographic camera and lit by a distant light from `from`, direct light only.
-/// `normalmap` is the quad material's extra parameter text.
-fn normal_mapped_quad(d: &Path, from: [f32; 3], normalmap: &str) -> (Vec<[f32; 3]>, usize) {
+/// in the view, so dp/du = (2, 0, 0)) seen straight on by an orthographic camera and lit
+/// by a distant light from `from`, direct light only. `texture` is declared before the
+/// quad's material, and `extra` is the material's extra parameter text.
+fn lit_quad(d: &Path, from: [f32; 3], texture: &str, extra: &str) -> (Vec<[f32; 3]>, usize) {
     let src = format!(
         r#"
 LookAt 0 0 5  0 0 0  0 1 0
@@ -490,7 +492,8 @@ Sampler "independent" "integer pixelsamples" 4
 Integrator "path" "integer maxdepth" 1
 WorldBegin
 LightSource "distant" "point3 from" [{} {} {}] "point3 to" [0 0 0] "blackbody L" 5000
-Material "diffuse" "rgb reflectance" [1 1 1] {normalmap}
+{texture}
+Material "diffuse" "rgb reflectance" [1 1 1] {extra}
 Shape "trianglemesh" "integer indices" [0 1 2 0 2 3]
   "point3 P" [-1.5 -1.5 0  1.5 -1.5 0  1.5 1.5 0  -1.5 1.5 0]
   "point2 uv" [-0.25 -0.25  1.25 -0.25  1.25 1.25  -0.25 1.25]
@@ -534,8 +537,8 @@ fn normal_map_tilts_the_shading_normal_in_the_tangent_frame() {
     let map = r#""string normalmap" "n.png""#;
     for from in [[1.0, 0.0, 1.0], [0.0, 1.0, 1.0]] {
         let light = Vec3::from_array(from).normalize();
-        let (plain, w) = normal_mapped_quad(&d, from, "");
-        let (mapped, _) = normal_mapped_quad(&d, from, map);
+        let (plain, w) = lit_quad(&d, from, "", "");
+        let (mapped, _) = lit_quad(&d, from, "", map);
         for (i, (p, m)) in plain.iter().zip(&mapped).enumerate() {
             // Pixel row r covers image rows [r / 2, (r + 1) / 2] of 8, from the top.
             let texel = match i / w {
@@ -623,20 +626,7 @@ fn normal_map_errors_and_mix_materials() {
     std::fs::remove_dir_all(&d).unwrap();
 }
 
-/// Writes an 8-bit grey PNG of `w` x `h` pixels (row-major from the top).
-fn grey_png(dir: &Path, name: &str, w: u32, h: u32, bytes: &[u8]) {
-    image::save_buffer_with_format(
-        dir.join(name),
-        bytes,
-        w,
-        h,
-        image::ColorType::L8,
-        image::ImageFormat::Png,
-    )
-    .unwrap();
-}
-
-/// pbrt-v4's bump map (`"texture displacement"`): the quad of `normal_mapped_quad`
+/// pbrt-v4's bump map (`"texture displacement"`): the quad of `lit_quad`
 /// (u = (x + 1) / 2 over the view, so dp/du = (2, 0, 0)) displaced by 0.1 times a
 /// 2 x 1 image of 0 and 1, bilinear: between the texel centres (u from 1/4 to 3/4) the
 /// displacement is 0.2 u + const, a slope of 0.1 in x, so the bumped normal is
@@ -648,8 +638,8 @@ fn grey_png(dir: &Path, name: &str, w: u32, h: u32, bytes: &[u8]) {
 #[test]
 fn bump_map_tilts_the_normal_by_the_displacement_slope() {
     let d = dir("bump");
-    grey_png(&d, "du.png", 2, 1, &[0, 255]);
-    grey_png(&d, "dv.png", 1, 2, &[255, 0]);
+    grey_png(&d.join("du.png"), 2, 1, &[0, 255]);
+    grey_png(&d.join("dv.png"), 1, 2, &[255, 0]);
     let want = 0.9 / 1.01f32.sqrt();
     for (file, from, along_x) in [
         ("du.png", [1.0, 0.0, 1.0], true),
@@ -659,8 +649,8 @@ fn bump_map_tilts_the_normal_by_the_displacement_slope() {
             "Texture \"b\" \"float\" \"imagemap\" \"string filename\" \"{file}\" \
              \"string encoding\" \"linear\" \"string wrap\" \"clamp\" \"float scale\" 0.1"
         );
-        let (plain, w) = bumped_quad(&d, from, &tex, "");
-        let (bumped, _) = bumped_quad(&d, from, &tex, r#""texture displacement" "b""#);
+        let (plain, w) = lit_quad(&d, from, &tex, "");
+        let (bumped, _) = lit_quad(&d, from, &tex, r#""texture displacement" "b""#);
         let mut checked = 0;
         for (i, (p, b)) in plain.iter().zip(&bumped).enumerate() {
             let k = if along_x { i % w } else { i / w };
@@ -679,40 +669,6 @@ fn bump_map_tilts_the_normal_by_the_displacement_slope() {
         assert_eq!(checked, 6 * 16);
     }
     std::fs::remove_dir_all(&d).unwrap();
-}
-
-/// `normal_mapped_quad` over the view's square exactly (uv (0, 0) to (1, 1)), with a
-/// texture declaration before the material.
-fn bumped_quad(d: &Path, from: [f32; 3], texture: &str, bump: &str) -> (Vec<[f32; 3]>, usize) {
-    let src = format!(
-        r#"
-LookAt 0 0 5  0 0 0  0 1 0
-Camera "orthographic"
-Film "rgb" "integer xresolution" 16 "integer yresolution" 16
-PixelFilter "box"
-Sampler "independent" "integer pixelsamples" 4
-Integrator "path" "integer maxdepth" 1
-WorldBegin
-LightSource "distant" "point3 from" [{} {} {}] "point3 to" [0 0 0] "blackbody L" 5000
-{texture}
-Material "diffuse" "rgb reflectance" [1 1 1] {bump}
-Shape "trianglemesh" "integer indices" [0 1 2 0 2 3]
-  "point3 P" [-1 -1 0  1 -1 0  1 1 0  -1 1 0]
-  "point2 uv" [0 0  1 0  1 1  0 1]
-"#,
-        from[0], from[1], from[2]
-    );
-    let scene = load_str(&src, FILE, d, LoadOptions::default())
-        .unwrap_or_else(|e| panic!("{e}"))
-        .scene;
-    let opts = RenderOptions {
-        spp: scene.settings.spp,
-        seed: 11,
-        time_limit: None,
-    };
-    let (film, stats) = render(&scene, &opts, &|_, _| {}, &AtomicBool::new(false));
-    assert_eq!(stats.non_finite, 0);
-    (film.to_rgb(1.0), film.width as usize)
 }
 
 /// The float texture a conductor's `roughness` names (`"texture roughness" "f"`), on

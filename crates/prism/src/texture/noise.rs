@@ -196,16 +196,8 @@ mod tests {
 
     /// Pseudo-random points in [-0.2, 1.2)^3.
     fn points(n: usize) -> impl Iterator<Item = Vec3> {
-        let mut s = 12345u64;
-        (0..n).map(move |_| {
-            let mut u = || {
-                s = s
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
-                (s >> 40) as f32 / (1u64 << 24) as f32
-            };
-            Vec3::new(u() * 1.4 - 0.2, u() * 1.4 - 0.2, u() * 1.4 - 0.2)
-        })
+        let mut r = crate::sampling::Pcg32::new(12345, 1);
+        (0..n).map(move |_| Vec3::new(r.uniform(), r.uniform(), r.uniform()) * 1.4 - 0.2)
     }
 
     #[test]

@@ -119,3 +119,16 @@ pub fn render_seeded(scene: &Scene, seed: u64) -> Film {
     assert_eq!(stats.non_finite, 0, "non-finite samples");
     film
 }
+
+/// Writes an 8-bit grey PNG of `w` x `h` pixels (row-major from the top) to `path`.
+pub fn grey_png(path: &Path, w: u32, h: u32, bytes: &[u8]) {
+    image::save_buffer_with_format(
+        path,
+        bytes,
+        w,
+        h,
+        image::ColorType::L8,
+        image::ImageFormat::Png,
+    )
+    .unwrap();
+}
