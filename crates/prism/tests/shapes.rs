@@ -31,7 +31,7 @@ use std::f64::consts::PI;
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
 
-use crate::common::grey_png;
+use crate::common::{grey_png, render_seeded};
 
 const FILE: &str = "shapes.pbrt";
 
@@ -342,13 +342,7 @@ Shape "trianglemesh" "integer indices" [ 0 1 2  0 2 3 ] "point3 P" [ -0.5 -0.5 0
 "#
     );
     let scene = try_load(&src).expect("scene loads").scene;
-    let opts = RenderOptions {
-        spp: scene.settings.spp,
-        seed: 11,
-        time_limit: None,
-    };
-    let (film, stats) = render(&scene, &opts, &|_, _| {}, &AtomicBool::new(false));
-    assert_eq!(stats.non_finite, 0);
+    let film = render_seeded(&scene, 11);
     let y: Vec<f64> = film
         .to_rgb(1.0)
         .iter()
@@ -463,13 +457,7 @@ WorldBegin
         let scene = load_str(&src, FILE, &d, LoadOptions::default())
             .unwrap_or_else(|e| panic!("{e}\n{src}"))
             .scene;
-        let opts = RenderOptions {
-            spp: scene.settings.spp,
-            seed: 5,
-            time_limit: None,
-        };
-        let (film, stats) = render(&scene, &opts, &|_, _| {}, &AtomicBool::new(false));
-        assert_eq!(stats.non_finite, 0);
+        let film = render_seeded(&scene, 5);
         let lum = film
             .to_rgb(1.0)
             .iter()
@@ -751,13 +739,7 @@ AttributeEnd
         let scene = load_str(&src, FILE, &d, LoadOptions::default())
             .unwrap_or_else(|e| panic!("{e}\n{src}"))
             .scene;
-        let opts = RenderOptions {
-            spp: scene.settings.spp,
-            seed: 9,
-            time_limit: None,
-        };
-        let (film, stats) = render(&scene, &opts, &|_, _| {}, &AtomicBool::new(false));
-        assert_eq!(stats.non_finite, 0);
+        let film = render_seeded(&scene, 9);
         let w = film.width as usize;
         // Image columns 10-15 see x < -0.25 (pbrt's camera puts -x on the right).
         let floor: Vec<f64> = film

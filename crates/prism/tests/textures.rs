@@ -4,15 +4,13 @@
 
 use glam::{Vec2, Vec3};
 use prism::material::{ConductorSpectra, Material};
-use prism::render::{render, RenderOptions};
 use prism::scene::builder::{load_str, LoadOptions, Loaded};
 use prism::spectrum::SampledWavelengths;
 use prism::texture::{FloatTexture, SpectrumTexture, TextureEvalContext};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
-use crate::common::grey_png;
+use crate::common::{grey_png, render_seeded};
 
 const FILE: &str = "t.pbrt";
 const TRI: &str = r#"Shape "trianglemesh" "point3 P" [ 0 0 0  1 0 0  0 1 0 ]"#;
@@ -438,13 +436,7 @@ Shape "trianglemesh" "integer indices" [0 1 2 0 2 3]
     let scene = load_str(src, FILE, &d, LoadOptions::default())
         .unwrap()
         .scene;
-    let opts = RenderOptions {
-        spp: scene.settings.spp,
-        seed: 3,
-        time_limit: None,
-    };
-    let (film, stats) = render(&scene, &opts, &|_, _| {}, &AtomicBool::new(false));
-    assert_eq!(stats.non_finite, 0);
+    let film = render_seeded(&scene, 3);
     let rgb = film.to_rgb(1.0);
     let (w, h) = (film.width as usize, film.height as usize);
     for (q, texel) in texels.iter().enumerate() {
@@ -503,13 +495,7 @@ Shape "trianglemesh" "integer indices" [0 1 2 0 2 3]
     let scene = load_str(&src, FILE, d, LoadOptions::default())
         .unwrap_or_else(|e| panic!("{e}"))
         .scene;
-    let opts = RenderOptions {
-        spp: scene.settings.spp,
-        seed: 11,
-        time_limit: None,
-    };
-    let (film, stats) = render(&scene, &opts, &|_, _| {}, &AtomicBool::new(false));
-    assert_eq!(stats.non_finite, 0);
+    let film = render_seeded(&scene, 11);
     (film.to_rgb(1.0), film.width as usize)
 }
 
@@ -1039,13 +1025,7 @@ AttributeEnd
     let scene = load_str(src, FILE, Path::new("."), LoadOptions::default())
         .unwrap_or_else(|e| panic!("{e}"))
         .scene;
-    let opts = RenderOptions {
-        spp: scene.settings.spp,
-        seed: 5,
-        time_limit: None,
-    };
-    let (film, stats) = render(&scene, &opts, &|_, _| {}, &AtomicBool::new(false));
-    assert_eq!(stats.non_finite, 0);
+    let film = render_seeded(&scene, 5);
     let rgb = film.to_rgb(1.0);
     assert!(rgb.iter().flatten().all(|c| c.is_finite() && *c >= 0.0));
     // The top four rows see only the quad (which fills the view): the fbm makes them
