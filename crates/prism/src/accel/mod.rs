@@ -700,6 +700,24 @@ mod tests {
         }
     }
 
+    /// The bits of a hit, for comparing hierarchies exactly.
+    fn key(h: Option<Hit>) -> Option<(u32, ShapeRef, u32, u32)> {
+        h.map(|h| (h.t.to_bits(), h.shape, h.b1.to_bits(), h.b2.to_bits()))
+    }
+
+    /// Ray `i` of a random set through the box [-4, 4]^3: every other one unbounded,
+    /// the others ending at a random distance up to 6.
+    fn random_ray(r: &mut Pcg32, i: usize) -> (Ray, f32) {
+        let o = Vec3::new(r.uniform(), r.uniform(), r.uniform()) * 8.0 - 4.0;
+        let d = (Vec3::new(r.uniform(), r.uniform(), r.uniform()) * 2.0 - 1.0).normalize();
+        let t_max = if i.is_multiple_of(2) {
+            f32::INFINITY
+        } else {
+            6.0 * r.uniform()
+        };
+        (Ray::new(o, d), t_max)
+    }
+
     fn brute_force(shapes: &Shapes, ray: &Ray, t_max: f32) -> Option<(f32, ShapeRef)> {
         let tri_ray = WatertightRay::new(ray.o, ray.d);
         let mut want: Option<(f32, ShapeRef)> = None;
@@ -864,17 +882,8 @@ mod tests {
             Accel::build_with(&shapes, AccelKind::Bvh2),
             Accel::build_with(&shapes, AccelKind::Bvh4),
         );
-        let key =
-            |h: Option<Hit>| h.map(|h| (h.t.to_bits(), h.shape, h.b1.to_bits(), h.b2.to_bits()));
         for i in 0..6000 {
-            let o = Vec3::new(r.uniform(), r.uniform(), r.uniform()) * 8.0 - 4.0;
-            let d = (Vec3::new(r.uniform(), r.uniform(), r.uniform()) * 2.0 - 1.0).normalize();
-            let ray = Ray::new(o, d);
-            let t_max = if i % 2 == 0 {
-                f32::INFINITY
-            } else {
-                6.0 * r.uniform()
-            };
+            let (ray, t_max) = random_ray(&mut r, i);
             let h4 = a4.intersect(&shapes, &ray, t_max);
             assert_eq!(key(h4), key(a2.intersect(&shapes, &ray, t_max)), "ray {i}");
             if let Some(h) = h4 {
@@ -1057,18 +1066,9 @@ mod tests {
             Accel::build_with(&shapes, AccelKind::Bvh2),
             Accel::build_with(&shapes, AccelKind::Bvh4),
         );
-        let key =
-            |h: Option<Hit>| h.map(|h| (h.t.to_bits(), h.shape, h.b1.to_bits(), h.b2.to_bits()));
         let mut masked_hits = 0;
         for i in 0..6000 {
-            let o = Vec3::new(r.uniform(), r.uniform(), r.uniform()) * 8.0 - 4.0;
-            let d = (Vec3::new(r.uniform(), r.uniform(), r.uniform()) * 2.0 - 1.0).normalize();
-            let ray = Ray::new(o, d);
-            let t_max = if i % 2 == 0 {
-                f32::INFINITY
-            } else {
-                6.0 * r.uniform()
-            };
+            let (ray, t_max) = random_ray(&mut r, i);
             let h4 = a4.intersect(&shapes, &ray, t_max);
             assert_eq!(key(h4), key(a2.intersect(&shapes, &ray, t_max)), "ray {i}");
             let want = brute_force_alpha(&shapes, &ray, t_max);

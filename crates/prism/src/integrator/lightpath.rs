@@ -94,7 +94,7 @@ pub fn trace(
             continue;
         };
         depth += 1;
-        let (ns, dpdu) = material.shading_frame(&si.hit, || scene.differentials(&si, ray.time));
+        let (ns, dpdu) = material.shading_frame(&si.hit, || scene.differentials(si, ray.time));
         let bsdf = Bsdf::new(ns, dpdu, bxdf);
         let wo = bsdf.render_to_local(si.wo);
         let u_cam = sampler.get_2d();

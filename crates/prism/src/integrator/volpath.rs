@@ -308,7 +308,7 @@ pub fn li(
         if scene.settings.regularize && any_non_specular {
             bxdf.regularize();
         }
-        let (ns, dpdu) = material.shading_frame(&si.hit, || scene.differentials(&si, ray.time));
+        let (ns, dpdu) = material.shading_frame(&si.hit, || scene.differentials(si, ray.time));
         let bsdf = Bsdf::new(ns, dpdu, bxdf);
         let flags = bsdf.flags();
         let wo = bsdf.render_to_local(si.wo);

@@ -231,6 +231,24 @@ pub enum Perturbation {
     Bump(FloatTexture),
 }
 
+impl Perturbation {
+    /// A normal map of `image`, looked up as pbrt-v4's `NormalMap` does.
+    pub fn normal_map(image: std::sync::Arc<crate::texture::TexImage>) -> Self {
+        use crate::texture::{ImageFilter, TextureMapping2D, WrapMode};
+        Perturbation::NormalMap(ImageLookup {
+            image,
+            mapping: TextureMapping2D::Uv {
+                scale: Vec2::ONE,
+                delta: Vec2::ZERO,
+            },
+            filter: ImageFilter::Bilinear,
+            wrap: WrapMode::Repeat,
+            scale: 1.0,
+            invert: false,
+        })
+    }
+}
+
 /// pbrt-v4's shift for the bump map's finite differences where the ray has no
 /// differentials (prism's never do).
 const BUMP_DELTA: f32 = 0.0005;
@@ -605,25 +623,14 @@ mod tests {
     }
 
     fn normal_mapped(texel: [f32; 3]) -> Perturbed {
-        use crate::texture::{ImageFilter, TexImage, TextureMapping2D, WrapMode};
         Perturbed {
             base: diffuse(0.5),
-            by: Perturbation::NormalMap(ImageLookup {
-                image: std::sync::Arc::new(TexImage {
-                    width: 1,
-                    height: 1,
-                    rgb: vec![texel],
-                    alpha: None,
-                }),
-                mapping: TextureMapping2D::Uv {
-                    scale: Vec2::ONE,
-                    delta: Vec2::ZERO,
-                },
-                filter: ImageFilter::Bilinear,
-                wrap: WrapMode::Repeat,
-                scale: 1.0,
-                invert: false,
-            }),
+            by: Perturbation::normal_map(std::sync::Arc::new(crate::texture::TexImage {
+                width: 1,
+                height: 1,
+                rgb: vec![texel],
+                alpha: None,
+            })),
         }
     }
 

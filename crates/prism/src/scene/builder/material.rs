@@ -7,9 +7,7 @@ use crate::material::{
 };
 use crate::sampling::rng::hash;
 use crate::spectrum::dispersion::IorModel;
-use crate::texture::{
-    ColorEncoding, ImageFilter, ImageLookup, SpectrumTexture, TextureMapping2D, WrapMode,
-};
+use crate::texture::{ColorEncoding, SpectrumTexture};
 
 const MATERIALS: &[&str] = &[
     "diffuse",
@@ -78,17 +76,7 @@ impl Builder {
             Some(_) => Some(self.float_tex(params, "displacement", 0.0)?),
         };
         let by = if let Some(image) = map {
-            Perturbation::NormalMap(ImageLookup {
-                image,
-                mapping: TextureMapping2D::Uv {
-                    scale: Vec2::ONE,
-                    delta: Vec2::ZERO,
-                },
-                filter: ImageFilter::Bilinear,
-                wrap: WrapMode::Repeat,
-                scale: 1.0,
-                invert: false,
-            })
+            Perturbation::normal_map(image)
         } else if let Some(d) = displacement {
             Perturbation::Bump(d)
         } else {
