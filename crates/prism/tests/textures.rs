@@ -474,6 +474,27 @@ Shape "trianglemesh" "integer indices" [0 1 2 0 2 3]
 /// by a distant light from `from`, direct light only. `texture` is declared before the
 /// quad's material, and `extra` is the material's extra parameter text.
 fn lit_quad(d: &Path, from: [f32; 3], texture: &str, extra: &str) -> (Vec<[f32; 3]>, usize) {
+    lit_quad_placed(d, from, texture, extra, false)
+}
+
+/// `lit_quad`, with the quad defined turned by 90 degrees in an object and placed by an
+/// instance turned back if `instanced` (the same surface, reached through the
+/// instance's transforms).
+fn lit_quad_placed(
+    d: &Path,
+    from: [f32; 3],
+    texture: &str,
+    extra: &str,
+    instanced: bool,
+) -> (Vec<[f32; 3]>, usize) {
+    let (before, after) = if instanced {
+        (
+            "ObjectBegin \"q\"\nRotate 90 0 0 1",
+            "ObjectEnd\nRotate -90 0 0 1\nObjectInstance \"q\"",
+        )
+    } else {
+        ("", "")
+    };
     let src = format!(
         r#"
 LookAt 0 0 5  0 0 0  0 1 0
@@ -486,9 +507,11 @@ WorldBegin
 LightSource "distant" "point3 from" [{} {} {}] "point3 to" [0 0 0] "blackbody L" 5000
 {texture}
 Material "diffuse" "rgb reflectance" [1 1 1] {extra}
+{before}
 Shape "trianglemesh" "integer indices" [0 1 2 0 2 3]
   "point3 P" [-1.5 -1.5 0  1.5 -1.5 0  1.5 1.5 0  -1.5 1.5 0]
   "point2 uv" [-0.25 -0.25  1.25 -0.25  1.25 1.25  -0.25 1.25]
+{after}
 "#,
         from[0], from[1], from[2]
     );
@@ -620,7 +643,8 @@ fn normal_map_errors_and_mix_materials() {
 /// unbumped render is 0.9 / sqrt(1.01) (same seed; float rounding and the forward
 /// difference of a linear function: 1e-3). A 1 x 2 image with 1 on top (v = 1) gives
 /// (0, -0.1, 1) / |.| under the light over +y. Only pixel columns (or rows) 5-10, whose
-/// footprints lie between the texel centres, are checked.
+/// footprints lie between the texel centres, are checked. The same holds for the quad
+/// reached through an instance.
 #[test]
 fn bump_map_tilts_the_normal_by_the_displacement_slope() {
     let d = dir("bump");
@@ -636,23 +660,29 @@ fn bump_map_tilts_the_normal_by_the_displacement_slope() {
              \"string encoding\" \"linear\" \"string wrap\" \"clamp\" \"float scale\" 0.1"
         );
         let (plain, w) = lit_quad(&d, from, &tex, "");
-        let (bumped, _) = lit_quad(&d, from, &tex, r#""texture displacement" "b""#);
-        let mut checked = 0;
-        for (i, (p, b)) in plain.iter().zip(&bumped).enumerate() {
-            let k = if along_x { i % w } else { i / w };
-            if !(5..=10).contains(&k) {
-                continue;
+        // Also through an instance whose transforms cancel (its differentials are
+        // transformed into the object's space and back).
+        for instanced in [false, true] {
+            let bump = r#""texture displacement" "b""#;
+            let (bumped, _) = lit_quad_placed(&d, from, &tex, bump, instanced);
+            let mut checked = 0;
+            for (i, (p, b)) in plain.iter().zip(&bumped).enumerate() {
+                let k = if along_x { i % w } else { i / w };
+                if !(5..=10).contains(&k) {
+                    continue;
+                }
+                for c in 0..3 {
+                    let got = b[c] / p[c];
+                    assert!(
+                        (got - want).abs() < 1e-3,
+                        "{file} (instanced {instanced}), pixel {i}, channel {c}: {got} over \
+                         the plain quad, want {want}"
+                    );
+                }
+                checked += 1;
             }
-            for c in 0..3 {
-                let got = b[c] / p[c];
-                assert!(
-                    (got - want).abs() < 1e-3,
-                    "{file}, pixel {i}, channel {c}: {got} over the plain quad, want {want}"
-                );
-            }
-            checked += 1;
+            assert_eq!(checked, 6 * 16);
         }
-        assert_eq!(checked, 6 * 16);
     }
     std::fs::remove_dir_all(&d).unwrap();
 }
