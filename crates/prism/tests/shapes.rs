@@ -31,7 +31,7 @@ use std::f64::consts::PI;
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
 
-use crate::common::{grey_png, render_seeded};
+use crate::common::{grey_png, render_seeded, TempDir};
 
 const FILE: &str = "shapes.pbrt";
 
@@ -439,8 +439,7 @@ fn analytic_shapes_are_in_the_scene_table() {
 /// above: the floor's radiance is rho E / pi on the open half and 0 under the opaque one.
 #[test]
 fn alpha_cut_outs_hide_and_reveal() {
-    let d = std::env::temp_dir().join(format!("prism-alpha-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
+    let d = TempDir::new("alpha");
     grey_png(&d.join("mask.png"), 2, 1, &[0, 255]);
     let render_lum = |body: &str| -> (Vec<f64>, usize) {
         let src = format!(
@@ -513,7 +512,6 @@ WorldBegin
     check_halves(&lum, w, 0.5);
     let (lum, _) = render_lum(&shadow_scene("1 0 1"));
     assert!(lum.iter().all(|&l| l == 0.0), "{lum:?}");
-    std::fs::remove_dir_all(&d).unwrap();
 }
 
 /// Pixels in columns 0-5 of a `w`-wide image must be exactly 0; those in columns 10-15
@@ -714,8 +712,7 @@ fn bad_loopsubdiv_shapes_are_located_errors() {
 /// pixel columns that see it must agree within 4 standard errors of the difference.
 #[test]
 fn alpha_masks_an_area_lights_emission() {
-    let d = std::env::temp_dir().join(format!("prism-alpha-light-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
+    let d = TempDir::new("alpha-light");
     grey_png(&d.join("mask.png"), 2, 1, &[0, 255]);
     let render_floor = |emitter: &str| -> (f64, f64) {
         let src = format!(
@@ -768,5 +765,4 @@ AttributeEnd
         (masked.0 - half.0).abs() < tol,
         "masked {masked:?}, half {half:?}, tol {tol}"
     );
-    std::fs::remove_dir_all(&d).unwrap();
 }

@@ -22,7 +22,7 @@ pub use spot::SpotLight;
 pub use volume::VolumeLight;
 
 use crate::geometry::Bounds3;
-use crate::sampling::rng::hash;
+use crate::sampling::rng::hash_float;
 use crate::shape::{uniform_area_pdf_to_solid_angle, ShapeRef, Shapes};
 use crate::spectrum::{SampledSpectrum, SampledWavelengths, Spectrum};
 use crate::texture::{FloatTexture, TextureEvalContext};
@@ -110,8 +110,7 @@ impl DiffuseAreaLight {
             return true;
         }
         let words = p.to_array().map(|x| x.to_bits() as u64);
-        let u = (hash(&words) >> 40) as f32 * (1.0 / (1u64 << 24) as f32);
-        u > a
+        hash_float(&words) > a
     }
 }
 

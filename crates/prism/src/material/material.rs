@@ -11,7 +11,7 @@ use super::{
     DiffuseTransmissionBxdf, DispersiveDielectricBxdf, ThinDielectricBxdf, TrowbridgeReitz,
 };
 use crate::geometry::Frame;
-use crate::sampling::rng::hash;
+use crate::sampling::rng::hash_float;
 use crate::shape::{Differentials, SurfaceHit};
 use crate::spectrum::{SampledSpectrum, SampledWavelengths, Spectrum};
 use crate::texture::{FloatTexture, ImageLookup, SpectrumTexture, TextureEvalContext};
@@ -154,7 +154,7 @@ impl MixMaterial {
             return &self.materials[1];
         }
         let w = |v: Vec3| v.x.to_bits() as u64 | (v.y.to_bits() as u64) << 32;
-        let h = hash(&[
+        let u = hash_float(&[
             w(ctx.tex.p),
             ctx.tex.p.z.to_bits() as u64,
             w(ctx.wo),
@@ -162,7 +162,6 @@ impl MixMaterial {
             self.salt,
         ]);
         // 24 bits, so u is exact and below 1.
-        let u = (h >> 40) as f32 * (1.0 / (1u64 << 24) as f32);
         if amt < u {
             &self.materials[0]
         } else {

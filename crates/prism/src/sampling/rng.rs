@@ -107,6 +107,14 @@ pub fn hash(words: &[u64]) -> u64 {
     h
 }
 
+/// pbrt-v4's `HashFloat`: `hash` of the words as a value in [0, 1) (24 bits), for
+/// choices that must be the same whenever the same inputs come back (mix materials,
+/// alpha tests).
+#[inline]
+pub fn hash_float(words: &[u64]) -> f32 {
+    (hash(words) >> 40) as f32 * (1.0 / (1u64 << 24) as f32)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -23,7 +23,7 @@ pub use sphere::Sphere;
 pub use triangle::{TriangleMesh, WatertightRay};
 
 use crate::geometry::{Bounds3, Ray};
-use crate::sampling::rng::hash;
+use crate::sampling::rng::hash_float;
 use crate::sampling::{spherical, warp};
 use crate::texture::{FloatTexture, TextureEvalContext};
 use glam::{Vec2, Vec3};
@@ -446,7 +446,7 @@ impl Shapes {
         } else {
             let (o, d) = (ray.o, ray.d);
             let words = [o.x, o.y, o.z, d.x, d.y, d.z].map(|x| x.to_bits() as u64);
-            (hash(&words) >> 40) as f32 * (1.0 / (1u64 << 24) as f32)
+            hash_float(&words)
         };
         u <= a
     }
