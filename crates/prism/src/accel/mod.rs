@@ -6,12 +6,13 @@
 //! numbers). The binary traversal stays available through [`AccelKind::Bvh2`] for
 //! comparison, with one scalar-tested primitive after another in its leaves.
 //!
-//! The BVH4's leaves hold groups of eight triangles in structure-of-arrays form
-//! ([`TriangleGroup`]), tested eight at a time by the watertight test of Woop et al.
-//! 2013 on eight lanes ([`WatertightRayGroup`], one AVX register; bit-identical to the
+//! The BVH4's leaves hold groups of [`GROUP_LANES`] triangles (16 on AVX-512 builds, 8
+//! otherwise) in structure-of-arrays form ([`TriangleGroup`]), tested a group at a time
+//! by the watertight test of Woop et al. 2013 on as many lanes ([`WatertightRayGroup`],
+//! one AVX-512 or AVX register; bit-identical to the
 //! scalar test), after Embree's multi-triangle leaves (Wald et al. 2014, "Embree: A
 //! Kernel Framework for Efficient CPU Ray Tracing"). The SAH is told so: it counts a
-//! leaf's triangles in blocks of eight ([`BVH4_PARAMS`]), up to two blocks per leaf. A
+//! leaf's triangles in blocks of a group ([`BVH4_PARAMS`]), up to two blocks per leaf. A
 //! leaf that holds primitives tested one at a time (analytic shapes: spheres, disks,
 //! cylinders; and the triangles of alpha-masked meshes, whose hits must each pass the
 //! alpha test; both rare) is described by a side table instead, so the triangle-only
@@ -54,19 +55,19 @@ pub enum AccelKind {
     /// The binary SAH BVH, traversed near child first by the split axis.
     Bvh2,
     /// The binary BVH collapsed to 4-wide nodes, traversed nearest box first, with
-    /// leaves of up to two groups of eight triangles tested eight at a time.
+    /// leaves of up to two groups of [`GROUP_LANES`] triangles tested a group at a time.
     #[default]
     Bvh4,
 }
 
-/// The BVH4's cost model: a leaf's triangles are tested eight at a time, so the SAH
-/// counts groups of eight; leaves of at most two groups; a node step costs a quarter of
+/// The BVH4's cost model: a leaf's triangles are tested a group at a time, so the SAH
+/// counts groups of [`GROUP_LANES`]; leaves of at most two groups; a node step costs a quarter of
 /// a group test (bench/BVH.md has the tuning: groups of four, leaves of up to 12, were
 /// 8-40 % slower per ray; a step cost of 0.25 instead of 0.5 saves 5.5 % of cornell-fog's
 /// instructions, where rays start inside the medium's enclosing box, and is neutral on
 /// seven other scenes).
 pub const BVH4_PARAMS: BuildParams = BuildParams {
-    max_leaf: 16,
+    max_leaf: 2 * GROUP_LANES,
     block: GROUP_LANES,
     traversal_cost: 0.25,
 };
@@ -97,10 +98,11 @@ enum Tree {
     },
     Bvh4 {
         bvh: Bvh4,
-        /// Triangle slot `8 g + lane` is `tris[g]`'s lane, `refs[8 g + lane]`.
+        /// Triangle slot `GROUP_LANES g + lane` is `tris[g]`'s lane, also
+        /// `refs[GROUP_LANES g + lane]`.
         tris: Vec<TriangleGroup>,
-        /// Primitives tested one at a time: slot `8 tris.len() + j` is `singles[j]`,
-        /// also `refs[8 tris.len() + j]`.
+        /// Primitives tested one at a time: slot `GROUP_LANES tris.len() + j` is
+        /// `singles[j]`, also `refs[GROUP_LANES tris.len() + j]`.
         singles: Vec<ShapeRef>,
         mixed: Vec<MixedLeaf>,
     },
@@ -175,7 +177,7 @@ impl Accel {
         }
     }
 
-    /// Collapses the binary BVH, then lays out each leaf's triangles in groups of eight
+    /// Collapses the binary BVH, then lays out each leaf's triangles in groups of [`GROUP_LANES`]
     /// (in the order the collapse reaches the leaves) and its single primitives apart.
     fn build_bvh4(shapes: &Shapes, map: &PrimMap, bin: Bvh) -> Self {
         let Bvh { nodes: bin, order } = bin;

@@ -2,20 +2,21 @@
 //! ("Watertight Ray/Triangle Intersection"), as pbrt-v4 section 6.5.3: rays through a
 //! shared edge or vertex hit exactly one of the triangles that meet there.
 //!
-//! The accelerator stores its triangles eight at a time in structure-of-arrays groups
-//! ([`TriangleGroup`]) and tests a group with [`WatertightRayGroup`], the same test on
-//! eight lanes ([`F32x8`]: one AVX register, or two SSE ones), the multi-primitive
+//! The accelerator stores its triangles [`GROUP_LANES`] at a time (16 on AVX-512 builds,
+//! 8 otherwise) in structure-of-arrays groups ([`TriangleGroup`]) and tests a group with
+//! [`WatertightRayGroup`], the same test on as many lanes ([`F32xN`]: one AVX-512 or AVX
+//! register, or SSE ones), the multi-primitive
 //! leaf test of Wald et al. 2014 ("Embree: A Kernel Framework for Efficient CPU Ray
 //! Tracing", section 4.3). Each lane performs exactly the scalar
 //! arithmetic in the scalar order (no fused multiply-adds, the same double-precision
 //! fallback for an edge function that is exactly zero, taken only for the lanes that
 //! need it; the sign tests are the scalar ones or, with no zero edge function, their
 //! equivalent on sign bits), and the lanes' hits are resolved in lane order as the
-//! scalar loop would resolve them, so the result is bit-identical to testing the eight
+//! scalar loop would resolve them, so the result is bit-identical to testing the group's
 //! triangles one after another with [`WatertightRay`].
 
 use super::{Differentials, SurfaceHit};
-use crate::geometry::wide::{F32x8, M32x8};
+use crate::geometry::wide::{F32xN, MaskN, LANES};
 use crate::geometry::{Bounds3, Transform};
 use glam::{Vec2, Vec3};
 
@@ -339,20 +340,21 @@ fn rotate<T: Copy>(kz: usize, [x, y, z]: [T; 3]) -> (T, T, T) {
     }
 }
 
-/// Triangles per [`TriangleGroup`].
-pub const GROUP_LANES: usize = 8;
+/// Triangles per [`TriangleGroup`]: one vector register's lanes (see `geometry::wide`).
+pub const GROUP_LANES: usize = LANES;
 
-/// Eight triangles in structure-of-arrays form, `v[vertex][axis][lane]` (288 bytes).
+/// [`GROUP_LANES`] triangles in structure-of-arrays form, `v[vertex][axis][lane]` (288
+/// bytes for 8 lanes, 576 for 16).
 /// Unused lanes hold NaN vertices, which no ray hits: every edge function is NaN, so
 /// the zero-edge fallback is never taken for them and every comparison fails.
 #[derive(Clone, Copy, Debug)]
-#[repr(C, align(32))]
+#[repr(C, align(64))]
 pub struct TriangleGroup {
     pub v: [[[f32; GROUP_LANES]; 3]; 3],
 }
 
 impl TriangleGroup {
-    /// Eight empty lanes.
+    /// A group of empty lanes.
     pub const EMPTY: Self = Self {
         v: [[[f32::NAN; GROUP_LANES]; 3]; 3],
     };
@@ -379,16 +381,17 @@ impl TriangleGroup {
     }
 }
 
-/// [`WatertightRay`]'s constants splatted to eight lanes, for testing a [`TriangleGroup`].
+/// [`WatertightRay`]'s constants splatted to [`GROUP_LANES`] lanes, for testing a
+/// [`TriangleGroup`].
 #[derive(Clone, Copy, Debug)]
 pub struct WatertightRayGroup {
     /// The origin's coordinates along (kx, ky, kz).
-    o: [F32x8; 3],
+    o: [F32xN; 3],
     /// (kx, ky, kz).
     k: [usize; 3],
-    sx: F32x8,
-    sy: F32x8,
-    sz: F32x8,
+    sx: F32xN,
+    sy: F32xN,
+    sz: F32xN,
 }
 
 impl WatertightRayGroup {
@@ -397,15 +400,15 @@ impl WatertightRayGroup {
         let (kx, ky, kz) = rotate(ray.kz, [0, 1, 2]);
         let (ox, oy, oz) = rotate(ray.kz, ray.o.to_array());
         Self {
-            o: [F32x8::splat(ox), F32x8::splat(oy), F32x8::splat(oz)],
+            o: [F32xN::splat(ox), F32xN::splat(oy), F32xN::splat(oz)],
             k: [kx, ky, kz],
-            sx: F32x8::splat(ray.sx),
-            sy: F32x8::splat(ray.sy),
-            sz: F32x8::splat(ray.sz),
+            sx: F32xN::splat(ray.sx),
+            sy: F32xN::splat(ray.sy),
+            sz: F32xN::splat(ray.sz),
         }
     }
 
-    /// The hit `(lane, t, b1, b2)` that testing the group's lanes 0, 1, ..., 7 in turn
+    /// The hit `(lane, t, b1, b2)` that testing the group's lanes 0, 1, ... in turn
     /// with [`WatertightRay::intersect`], lowering `t_max` at each hit, would keep last
     /// (the closest, the lowest lane among exact ties). With `ANY` it returns the first
     /// hitting lane instead, which is all an occlusion query needs.
@@ -425,7 +428,7 @@ impl WatertightRayGroup {
             return None;
         }
         let v = &tri.v;
-        let ld = |k: usize, a: usize, o: F32x8| F32x8::from_array(&v[k][a]) - o;
+        let ld = |k: usize, a: usize, o: F32xN| F32xN::from_array(&v[k][a]) - o;
         let (az, bz, cz) = (
             ld(0, kz, self.o[2]),
             ld(1, kz, self.o[2]),
@@ -441,7 +444,7 @@ impl WatertightRayGroup {
         let mut e0 = bx * cy - by * cx;
         let mut e1 = cx * ay - cy * ax;
         let mut e2 = ax * by - ay * bx;
-        let zero = F32x8::splat(0.0);
+        let zero = F32xN::splat(0.0);
         let on_edge = (e0.cmpeq(zero) | e1.cmpeq(zero) | e2.cmpeq(zero)).bitmask();
         // The edge functions have mixed signs: the ray passes outside the triangle.
         let mixed = if on_edge != 0 {
@@ -455,18 +458,18 @@ impl WatertightRayGroup {
         };
         let det = e0 + e1 + e2;
         let t_scaled = (e0 * az + e1 * bz + e2 * cz) * self.sz;
-        let tmax = F32x8::splat(t_max);
+        let tmax = F32xN::splat(t_max);
         let tmax_det = tmax * det;
         // The scalar test's rejections (det = 0, or t_scaled on the wrong side of 0 or
         // beyond t_max * det for det's sign), as the lanes that pass them. A NaN lane
         // (an empty one) passes none, so most groups are done here, before the division.
         let ahead = (det.cmplt(zero) & t_scaled.cmplt(zero) & t_scaled.cmpge(tmax_det))
             | (det.cmpgt(zero) & t_scaled.cmpgt(zero) & t_scaled.cmple(tmax_det));
-        let candidate: M32x8 = !mixed & ahead;
+        let candidate: MaskN = !mixed & ahead;
         if candidate.bitmask() == 0 {
             return None;
         }
-        let inv_det = F32x8::splat(1.0) / det;
+        let inv_det = F32xN::splat(1.0) / det;
         let t = t_scaled * inv_det;
         let in_range = t.cmpgt(zero) & t.cmplt(tmax);
         let mask = (candidate & in_range).bitmask();
@@ -509,7 +512,7 @@ impl WatertightRayGroup {
 /// The scalar test's double-precision edge functions for the lanes in `lanes`.
 #[cold]
 #[inline(never)]
-fn edges_in_double(lanes: u32, p: [F32x8; 6], e: [F32x8; 3]) -> (F32x8, F32x8, F32x8) {
+fn edges_in_double(lanes: u32, p: [F32xN; 6], e: [F32xN; 3]) -> (F32xN, F32xN, F32xN) {
     let [ax, ay, bx, by, cx, cy] = p.map(|v| v.to_array().map(|x| x as f64));
     let mut e = e.map(|v| v.to_array());
     for i in 0..GROUP_LANES {
@@ -519,7 +522,7 @@ fn edges_in_double(lanes: u32, p: [F32x8; 6], e: [F32x8; 3]) -> (F32x8, F32x8, F
             e[2][i] = (ax[i] * by[i] - ay[i] * bx[i]) as f32;
         }
     }
-    let [e0, e1, e2] = e.map(|e| F32x8::from_array(&e));
+    let [e0, e1, e2] = e.map(|e| F32xN::from_array(&e));
     (e0, e1, e2)
 }
 
@@ -720,15 +723,13 @@ mod tests {
             [Some(far(t1)), Some(rot(t1)), Some(t0), Some(rot(t0))],
             [None, None, None, Some(rot(t1))],
         ];
-        // Eight-lane groups: each quad beside the next one, and beside empty lanes.
+        // Groups of four-lane quads: each quad beside the next ones, and after empty lanes.
         let sets: Vec<[Option<[Vec3; 3]>; GROUP_LANES]> = (0..quads.len())
             .flat_map(|i| {
-                let join = |a: &[Option<[Vec3; 3]>; 4], b: &[Option<[Vec3; 3]>; 4]| {
-                    std::array::from_fn(|l| if l < 4 { a[l] } else { b[l - 4] })
-                };
+                let next = |j: usize| quads[(i + j) % quads.len()];
                 [
-                    join(&quads[i], &quads[(i + 1) % quads.len()]),
-                    join(&[None; 4], &quads[i]),
+                    std::array::from_fn(|l| next(l / 4)[l % 4]),
+                    std::array::from_fn(|l| if l < 4 { None } else { next(l / 4 - 1)[l % 4] }),
                 ]
             })
             .collect();
