@@ -71,6 +71,10 @@ struct RenderArgs {
     /// No progress output.
     #[arg(long, short)]
     quiet: bool,
+    /// Render one path at a time even where the wavefront integrator covers the scene
+    /// (the same estimator; for comparisons).
+    #[arg(long)]
+    scalar: bool,
 }
 
 fn parse_resolution(s: &str) -> Result<(u32, u32), String> {
@@ -195,7 +199,8 @@ fn render_loaded(loaded: Loaded, args: &RenderArgs) -> Result<(RgbImage, Option<
     for w in &loaded.warnings {
         eprintln!("prism: warning: {w}");
     }
-    let scene = loaded.scene;
+    let mut scene = loaded.scene;
+    scene.settings.wavefront &= !args.scalar;
     let threads = args.threads.unwrap_or(0);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)

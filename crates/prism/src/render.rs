@@ -5,7 +5,7 @@
 
 use crate::camera::CameraSample;
 use crate::film::{clamped_rgb, Film, Filter, FilterSampler, Pixel, SpectralBuckets};
-use crate::integrator::{lightpath, path, volpath, RayCounter};
+use crate::integrator::{lightpath, path, volpath, wavefront, RayCounter};
 use crate::sampling::Sampler;
 use crate::scene::{IntegratorKind, Scene};
 use crate::spectrum::{SampledSpectrum, SampledWavelengths};
@@ -61,6 +61,11 @@ pub fn render(
         return render_light_paths(scene, opts, progress, cancel);
     }
     let start = Instant::now();
+    let wf = scene
+        .settings
+        .wavefront
+        .then(|| wavefront::Wavefront::new(scene))
+        .flatten();
     // Pixels are addressed in full-image coordinates (so a crop renders exactly the
     // pixels of the full render); the film holds the pixel bounds only.
     let [bx, by, _, _] = scene.settings.pixel_bounds;
@@ -157,7 +162,23 @@ pub fn render(
                     let mut counter = RayCounter::default();
                     let mut bad = 0u64;
                     let mut k = 0;
-                    for y in y0..y1 {
+                    if let Some(wf) = &wf {
+                        // Every pixel's samples from `first`, in row order; the scene
+                        // has no spectral film (the wavefront does not cover it).
+                        bad = wavefront::render_tile(
+                            scene,
+                            wf,
+                            &filter,
+                            &mut sampler,
+                            &mut px,
+                            (x0, y0, x1),
+                            (bx, by),
+                            (first, count),
+                            &mut counter,
+                        );
+                        k = px.len();
+                    }
+                    for y in (y0..y1).filter(|_| wf.is_none()) {
                         for x in x0..x1 {
                             let pixel = &mut px[k];
                             let bk = k * nb..(k + 1) * nb;

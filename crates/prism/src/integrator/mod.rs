@@ -3,6 +3,7 @@
 pub mod lightpath;
 pub mod path;
 pub mod volpath;
+pub mod wavefront;
 
 /// Rays traced, for the end-of-render statistics.
 #[derive(Clone, Copy, Debug, Default)]

@@ -58,6 +58,11 @@ impl SplitMix64 {
     pub fn new(seed: u64) -> Self {
         Self { state: seed }
     }
+    /// The current state (the next output is that of `state + 0x9e37...`).
+    #[inline]
+    pub fn state(&self) -> u64 {
+        self.state
+    }
     #[inline]
     pub fn next_u64(&mut self) -> u64 {
         self.state = self.state.wrapping_add(0x9e37_79b9_7f4a_7c15);

@@ -52,6 +52,14 @@ impl Sampler {
         }
     }
 
+    /// The independent sampler's stream state, from which the wavefront integrator
+    /// draws the sample's remaining dimensions in step with [`Sampler::get_1d`] and
+    /// [`Sampler::get_2d`].
+    #[inline]
+    pub fn rng_state(&self) -> u64 {
+        self.rng.state()
+    }
+
     /// Positions the generator at sample `index` of pixel `p`.
     #[inline]
     pub fn start_pixel_sample(&mut self, p: (u32, u32), index: u32) {

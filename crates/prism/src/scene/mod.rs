@@ -72,6 +72,10 @@ pub struct RenderSettings {
     pub splat: bool,
     /// `Film "spectral"`: wavelength buckets beside RGB (and uniform wavelength sampling).
     pub spectral: Option<SpectralFilmSettings>,
+    /// Render with the wavefront form of the path tracer where it covers the scene
+    /// (`integrator::wavefront`; the same estimator). On by default; the command
+    /// line's `--scalar` turns it off.
+    pub wavefront: bool,
 }
 
 /// A scene ready to render.

@@ -433,6 +433,7 @@ impl Builder {
             splat,
             exposure: exposure_time * iso / 100.0,
             spectral,
+            wavefront: true,
         };
         if integrator == IntegratorKind::LightPath {
             // pbrt-v4's limits: camera importance exists for the perspective camera only;
