@@ -28,3 +28,4 @@ mod splat;
 mod textures;
 mod volume;
 mod volume_lights;
+mod wavefront;

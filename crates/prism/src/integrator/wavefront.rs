@@ -13,6 +13,10 @@
 //! its own stream), so both give the same image up to floating-point rounding (the
 //! tests compare them pixel by pixel).
 
+// Lane loops index several arrays by lane: the form the compiler vectorises.
+// The reflectance is clamped as `Material::bxdf` does (max, then min: NaN becomes 0).
+#![allow(clippy::needless_range_loop, clippy::manual_clamp)]
+
 use crate::camera::CameraSample;
 use crate::film::{FilterSampler, Pixel};
 use crate::geometry::Ray;
