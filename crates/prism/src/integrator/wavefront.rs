@@ -253,7 +253,7 @@ fn sigmoid_poly(c0: f32, c1: f32, c2: f32, l: f32) -> f32 {
 #[inline(always)]
 fn normalize(v: Vec3) -> Vec3 {
     let r = 1.0 / v.length();
-    if r.is_finite() && r > 0.0 {
+    if r.is_finite() & (r > 0.0) {
         v * r
     } else {
         Vec3::ZERO
@@ -263,14 +263,14 @@ fn normalize(v: Vec3) -> Vec3 {
 /// `sampling::warp::power_heuristic` for one sample of each strategy.
 #[inline(always)]
 fn power_heuristic(f: f32, g: f32) -> f32 {
+    // Selects rather than branches (both sides are computed), so lane loops vectorise.
     let f2 = f * f;
     let denom = f2 + g * g;
+    let w = if denom == 0.0 { 0.0 } else { f2 / denom };
     if f2.is_infinite() {
         1.0
-    } else if denom == 0.0 {
-        0.0
     } else {
-        f2 / denom
+        w
     }
 }
 
@@ -281,10 +281,11 @@ fn area_pdf(p_ref: Vec3, p: Vec3, n: Vec3, area: f32) -> f32 {
     let wi = p - p_ref;
     let d2 = wi.length_squared();
     let n_dot = n.dot(wi).abs();
-    if n_dot == 0.0 || d2 == 0.0 || area == 0.0 {
+    let pdf = d2 * d2.sqrt() / (n_dot * area);
+    if (n_dot == 0.0) | (d2 == 0.0) | (area == 0.0) {
         0.0
     } else {
-        d2 * d2.sqrt() / (n_dot * area)
+        pdf
     }
 }
 
@@ -510,14 +511,15 @@ impl Lanes {
         for i in 0..W {
             let nl = n.get(i);
             let cos = nl.dot(wo.get(i));
-            let facing = em.two_sided[i] || cos >= 0.0;
+            let facing = em.two_sided[i] | (cos >= 0.0);
             let pdf_light = em.pmf[i] * area_pdf(self.prev_p.get(i), p.get(i), nl, em.area[i]);
-            let w = if self.depth[i] == 0 || self.prev_specular[i] {
+            let mis = power_heuristic(self.prev_pdf[i], pdf_light);
+            let w = if (self.depth[i] == 0) | self.prev_specular[i] {
                 1.0
             } else {
-                power_heuristic(self.prev_pdf[i], pdf_light)
+                mis
             };
-            let on = emitter[i] && facing;
+            let on = emitter[i] & facing;
             for k in 0..4 {
                 let le = em.le(i, self.lambda[k][i], self.illum[k][i]);
                 let add = self.beta[k][i] * le * w;
@@ -609,7 +611,7 @@ impl Lanes {
             let nl = ll.n.get(i);
             let pdf = area_pdf(p_ref, pl, nl, ll.area[i]);
             let wi = normalize(pl - p_ref);
-            let facing = ll.two_sided[i] || nl.dot(-wi) >= 0.0;
+            let facing = ll.two_sided[i] | (nl.dot(-wi) >= 0.0);
             // The BSDF's value and density (`Bsdf::eval_with_local_wo`).
             let wi_z = ni.dot(wi);
             let same = wi_z * wo_l.z[i] > 0.0;
@@ -618,15 +620,15 @@ impl Lanes {
             let p_b = if same { cos * FRAC_1_PI } else { 0.0 };
             let g = power_heuristic(p_l, p_b) / p_l;
             let good = act[i]
-                && chosen[i]
-                && diffuse[i]
-                && wo_l.z[i] != 0.0
-                && pdf != 0.0
-                && pdf.is_finite()
-                && wi != Vec3::ZERO
-                && facing
-                && same
-                && !black[i];
+                & chosen[i]
+                & diffuse[i]
+                & (wo_l.z[i] != 0.0)
+                & (pdf != 0.0)
+                & pdf.is_finite()
+                & (wi != Vec3::ZERO)
+                & facing
+                & same
+                & !black[i];
             for k in 0..4 {
                 let le = ll.le(i, self.lambda[k][i], self.illum[k][i]);
                 let c = le * (r[k][i] * cos) * g;
@@ -674,7 +676,7 @@ impl Lanes {
             for k in 0..4 {
                 weight[k][i] = r[k][i] * (z.abs() / q);
             }
-            ok[i] = diffuse[i] && !black[i] && q != 0.0 && z != 0.0;
+            ok[i] = diffuse[i] & !black[i] & (q != 0.0) & (z != 0.0);
         }
         let mut specular = [false; W];
         if (0..W).any(|i| act[i] && !diffuse[i]) {
@@ -710,16 +712,16 @@ impl Lanes {
             self.prev_specular[i] = specular[i];
             self.o.set(i, offset(pi, ni, wi));
             self.d.set(i, wi);
-            let roulette = mx < 1.0 && self.depth[i] > 1;
+            let roulette = (mx < 1.0) & (self.depth[i] > 1);
             let q = (1.0 - mx).max(0.0);
-            let killed = roulette && u_rr[i] < q;
+            let killed = roulette & (u_rr[i] < q);
             let div = if roulette { 1.0 - q } else { 1.0 };
             let mut zero = true;
             for k in 0..4 {
                 self.beta[k][i] /= div;
                 zero &= self.beta[k][i] == 0.0;
             }
-            alive[i] = act[i] && ok[i] && wo_l.z[i] != 0.0 && !killed && !zero;
+            alive[i] = act[i] & ok[i] & (wo_l.z[i] != 0.0) & !killed & !zero;
         }
         self.active = (0..W).fold(0, |m, i| m | (alive[i] as u32) << i);
         started & !self.active
