@@ -640,20 +640,27 @@ impl Lanes {
             sh_d.set(i, target - so);
             shadow[i] = good;
         }
-        for i in 0..W {
-            if shadow[i] {
-                self.rays.shadow += 1;
-                let ray = Ray {
-                    o: sh_o.get(i),
-                    d: sh_d.get(i),
-                    time: 0.0,
-                };
-                shadow[i] = !scene.accel.occluded(&scene.shapes, &ray, 1.0 - 1e-4);
+        // The unoccluded lanes as bits: rebuilding a lane array from the one-byte stores
+        // of the loop below would stall the vector loads on store forwarding.
+        let mut todo = (0..W).fold(0u32, |m, i| m | (shadow[i] as u32) << i);
+        let mut lit = todo;
+        while todo != 0 {
+            let i = todo.trailing_zeros() as usize;
+            todo &= todo - 1;
+            self.rays.shadow += 1;
+            let ray = Ray {
+                o: sh_o.get(i),
+                d: sh_d.get(i),
+                time: 0.0,
+            };
+            if scene.accel.occluded(&scene.shapes, &ray, 1.0 - 1e-4) {
+                lit &= !(1 << i);
             }
         }
         for k in 0..4 {
             for i in 0..W {
-                self.l[k][i] += if shadow[i] { direct[k][i] } else { 0.0 };
+                let on = (lit >> i) & 1 != 0;
+                self.l[k][i] += if on { direct[k][i] } else { 0.0 };
             }
         }
 
