@@ -19,18 +19,22 @@
 
 use crate::camera::CameraSample;
 use crate::film::{FilterSampler, Pixel};
+use crate::geometry::ray::offset_ray_origin;
 use crate::geometry::Ray;
 use crate::integrator::RayCounter;
 use crate::light::Light;
 use crate::material::fresnel::{fr_dielectric, refract};
 use crate::material::Material;
+use crate::sampling::rng::SplitMix64;
+use crate::sampling::warp::{power_heuristic, sample_cosine_hemisphere, sample_uniform_triangle};
 use crate::sampling::{Sampler, SamplerKind};
 use crate::scene::{IntegratorKind, Scene};
-use crate::shape::ShapeRef;
+use crate::shape::{uniform_area_pdf_to_solid_angle, ShapeRef};
+use crate::spectrum::rgb::SigmoidPolynomial;
 use crate::spectrum::{SampledSpectrum, SampledWavelengths, Spectrum};
 use crate::texture::{FloatTexture, SpectrumTexture, TextureEvalContext};
 use glam::{Vec2, Vec3};
-use std::f32::consts::{FRAC_1_PI, FRAC_PI_4};
+use std::f32::consts::FRAC_1_PI;
 
 /// Paths advanced together.
 pub const W: usize = 16;
@@ -201,22 +205,15 @@ impl V3 {
     }
 }
 
-/// The independent sampler's SplitMix64 (`sampling::rng`), one stream per lane.
-#[inline(always)]
-fn next_u64(st: &mut u64) -> u64 {
-    *st = st.wrapping_add(0x9e37_79b9_7f4a_7c15);
-    let mut z = *st;
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    z ^ (z >> 31)
-}
-
-/// `Sampler::get_1d` of every lane.
+/// `Sampler::get_1d` of every lane: the independent sampler's SplitMix64, one stream
+/// per lane (the state is the lane's, so the loop vectorises).
 #[inline(always)]
 fn get_1d(st: &mut [u64; W]) -> F {
     let mut o = [0.0; W];
     for i in 0..W {
-        o[i] = (next_u64(&mut st[i]) >> 40) as f32 * (1.0 / 16_777_216.0);
+        let mut r = SplitMix64::new(st[i]);
+        o[i] = r.uniform();
+        st[i] = r.state();
     }
     o
 }
@@ -226,30 +223,14 @@ fn get_1d(st: &mut [u64; W]) -> F {
 fn get_2d(st: &mut [u64; W]) -> (F, F) {
     let (mut a, mut b) = ([0.0; W], [0.0; W]);
     for i in 0..W {
-        let v = next_u64(&mut st[i]);
-        a[i] = (v >> 40) as f32 * (1.0 / 16_777_216.0);
-        b[i] = ((v >> 16) & 0xff_ffff) as f32 * (1.0 / 16_777_216.0);
+        let mut r = SplitMix64::new(st[i]);
+        (a[i], b[i]) = r.uniform2();
+        st[i] = r.state();
     }
     (a, b)
 }
 
-/// The sigmoid polynomial spectrum `sigmoid((c0 l + c1) l + c2)` (`spectrum::rgb`).
-#[inline(always)]
-fn sigmoid_poly(c0: f32, c1: f32, c2: f32, l: f32) -> f32 {
-    let x = (c0 * l + c1) * l + c2;
-    let s = 0.5 + x / (2.0 * (1.0 + x * x).sqrt());
-    if x.is_infinite() {
-        if x > 0.0 {
-            1.0
-        } else {
-            0.0
-        }
-    } else {
-        s
-    }
-}
-
-/// `Vec3::normalize_or_zero` without a branch.
+/// `Vec3::normalize_or_zero` with `&` for glam's `&&`, so lane loops over it vectorise.
 #[inline(always)]
 fn normalize(v: Vec3) -> Vec3 {
     let r = 1.0 / v.length();
@@ -257,69 +238,6 @@ fn normalize(v: Vec3) -> Vec3 {
         v * r
     } else {
         Vec3::ZERO
-    }
-}
-
-/// `sampling::warp::power_heuristic` for one sample of each strategy.
-#[inline(always)]
-fn power_heuristic(f: f32, g: f32) -> f32 {
-    // Selects rather than branches (both sides are computed), so lane loops vectorise.
-    let f2 = f * f;
-    let denom = f2 + g * g;
-    let w = if denom == 0.0 { 0.0 } else { f2 / denom };
-    if f2.is_infinite() {
-        1.0
-    } else {
-        w
-    }
-}
-
-/// `shape::uniform_area_pdf_to_solid_angle`: the solid-angle density at `p_ref` of
-/// sampling point `p` (normal `n`) of a shape of area `area` uniformly.
-#[inline(always)]
-fn area_pdf(p_ref: Vec3, p: Vec3, n: Vec3, area: f32) -> f32 {
-    let wi = p - p_ref;
-    let d2 = wi.length_squared();
-    let n_dot = n.dot(wi).abs();
-    let pdf = d2 * d2.sqrt() / (n_dot * area);
-    if (n_dot == 0.0) | (d2 == 0.0) | (area == 0.0) {
-        0.0
-    } else {
-        pdf
-    }
-}
-
-/// `geometry::ray::offset_ray_origin`.
-#[inline(always)]
-fn offset(p: Vec3, n: Vec3, w: Vec3) -> Vec3 {
-    let scale = 1e-4 * (1.0 + p.abs().max_element());
-    let s = if n.dot(w) < 0.0 { -scale } else { scale };
-    p + n * s
-}
-
-/// `sampling::warp::sample_uniform_disk_concentric` with its polynomial sine and cosine.
-#[inline(always)]
-fn concentric(u0: f32, u1: f32) -> (f32, f32) {
-    let ox = 2.0 * u0 - 1.0;
-    let oy = 2.0 * u1 - 1.0;
-    let x_major = ox.abs() > oy.abs();
-    let (r, num, den) = if x_major { (ox, oy, ox) } else { (oy, ox, oy) };
-    let x = FRAC_PI_4 * (num / den);
-    let x2 = x * x;
-    let s = x
-        * (1.0
-            + x2 * (-1.0 / 6.0
-                + x2 * (1.0 / 120.0 + x2 * (-1.0 / 5040.0 + x2 * (1.0 / 362_880.0)))));
-    let c = 1.0 + x2 * (-0.5 + x2 * (1.0 / 24.0 + x2 * (-1.0 / 720.0 + x2 * (1.0 / 40_320.0))));
-    let (dx, dy) = if x_major {
-        (r * c, r * s)
-    } else {
-        (r * s, r * c)
-    };
-    if den == 0.0 {
-        (0.0, 0.0)
-    } else {
-        (dx, dy)
     }
 }
 
@@ -357,7 +275,11 @@ impl LightLanes {
     /// Emitted radiance of lane `i`'s light at wavelength `l` (illuminant value `d`).
     #[inline(always)]
     fn le(&self, i: usize, l: f32, d: f32) -> f32 {
-        d * self.scale[i] * sigmoid_poly(self.c0[i], self.c1[i], self.c2[i], l)
+        d * self.scale[i]
+            * SigmoidPolynomial {
+                c: [self.c0[i], self.c1[i], self.c2[i]],
+            }
+            .eval(l)
     }
 }
 
@@ -512,8 +434,9 @@ impl Lanes {
             let nl = n.get(i);
             let cos = nl.dot(wo.get(i));
             let facing = em.two_sided[i] | (cos >= 0.0);
-            let pdf_light = em.pmf[i] * area_pdf(self.prev_p.get(i), p.get(i), nl, em.area[i]);
-            let mis = power_heuristic(self.prev_pdf[i], pdf_light);
+            let pdf_light = em.pmf[i]
+                * uniform_area_pdf_to_solid_angle(self.prev_p.get(i), p.get(i), nl, em.area[i]);
+            let mis = power_heuristic(1.0, self.prev_pdf[i], 1.0, pdf_light);
             let w = if (self.depth[i] == 0) | self.prev_specular[i] {
                 1.0
             } else {
@@ -558,7 +481,10 @@ impl Lanes {
         let mut black = [true; W];
         for k in 0..4 {
             for i in 0..W {
-                let s = ra[i] + rb[i] * sigmoid_poly(c0[i], c1[i], c2[i], self.lambda[k][i]);
+                let sig = SigmoidPolynomial {
+                    c: [c0[i], c1[i], c2[i]],
+                };
+                let s = ra[i] + rb[i] * sig.eval(self.lambda[k][i]);
                 let s = s.max(0.0).min(1.0);
                 black[i] &= s == 0.0;
                 r[k][i] = s * FRAC_1_PI;
@@ -596,20 +522,13 @@ impl Lanes {
         let mut direct = [[0.0f32; W]; 4];
         let mut shadow = [false; W];
         for i in 0..W {
-            // `shape::sample_triangle` by area.
-            let (u0, u1) = (lu0[i], lu1[i]);
-            let (bb0, bb1) = if u0 < u1 {
-                let b0 = 0.5 * u0;
-                (b0, u1 - b0)
-            } else {
-                let b1 = 0.5 * u1;
-                (u0 - b1, b1)
-            };
-            let pl = ll.v0.get(i) * bb0 + ll.v1.get(i) * bb1 + ll.v2.get(i) * (1.0 - bb0 - bb1);
+            // Area sampling, as `shape::sample_triangle_from` from a surface.
+            let b = sample_uniform_triangle(Vec2::new(lu0[i], lu1[i]));
+            let pl = ll.v0.get(i) * b[0] + ll.v1.get(i) * b[1] + ll.v2.get(i) * b[2];
             let (pi, ni, woi) = (p.get(i), n.get(i), wo.get(i));
-            let p_ref = offset(pi, ni, woi);
+            let p_ref = offset_ray_origin(pi, ni, woi);
             let nl = ll.n.get(i);
-            let pdf = area_pdf(p_ref, pl, nl, ll.area[i]);
+            let pdf = uniform_area_pdf_to_solid_angle(p_ref, pl, nl, ll.area[i]);
             let wi = normalize(pl - p_ref);
             let facing = ll.two_sided[i] | (nl.dot(-wi) >= 0.0);
             // The BSDF's value and density (`Bsdf::eval_with_local_wo`).
@@ -618,7 +537,7 @@ impl Lanes {
             let cos = wi_z.abs();
             let p_l = ll.pmf[i] * pdf;
             let p_b = if same { cos * FRAC_1_PI } else { 0.0 };
-            let g = power_heuristic(p_l, p_b) / p_l;
+            let g = power_heuristic(1.0, p_l, 1.0, p_b) / p_l;
             let good = act[i]
                 & chosen[i]
                 & diffuse[i]
@@ -634,8 +553,8 @@ impl Lanes {
                 let c = le * (r[k][i] * cos) * g;
                 direct[k][i] = if good { self.beta[k][i] * c } else { 0.0 };
             }
-            let so = offset(pi, ni, wi);
-            let target = offset(pl, nl, -wi);
+            let so = offset_ray_origin(pi, ni, wi);
+            let target = offset_ray_origin(pl, nl, -wi);
             sh_o.set(i, so);
             sh_d.set(i, target - so);
             shadow[i] = good;
@@ -674,10 +593,10 @@ impl Lanes {
         let mut pdf = [0.0f32; W];
         let mut ok = [false; W];
         for i in 0..W {
-            let (dx, dy) = concentric(bu0[i], bu1[i]);
-            let z0 = (1.0 - dx * dx - dy * dy).max(0.0).sqrt();
-            let z = if wo_l.z[i] < 0.0 { -z0 } else { z0 };
-            wi_l.set(i, Vec3::new(dx, dy, z));
+            // `DiffuseBxdf::sample_f`: cosine-weighted, mirrored onto wo's side.
+            let h = sample_cosine_hemisphere(Vec2::new(bu0[i], bu1[i]));
+            let z = if wo_l.z[i] < 0.0 { -h.z } else { h.z };
+            wi_l.set(i, Vec3::new(h.x, h.y, z));
             let q = z.abs() * FRAC_1_PI;
             pdf[i] = q;
             for k in 0..4 {
@@ -717,7 +636,7 @@ impl Lanes {
             self.prev_p.set(i, pi);
             self.prev_pdf[i] = pdf[i];
             self.prev_specular[i] = specular[i];
-            self.o.set(i, offset(pi, ni, wi));
+            self.o.set(i, offset_ray_origin(pi, ni, wi));
             self.d.set(i, wi);
             let roulette = (mx < 1.0) & (self.depth[i] > 1);
             let q = (1.0 - mx).max(0.0);

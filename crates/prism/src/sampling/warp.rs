@@ -31,15 +31,18 @@ pub fn sample_uniform_disk_concentric(u: Vec2) -> Vec2 {
     } else {
         (o.y, o.x, o.y)
     };
-    if den == 0.0 {
-        return Vec2::ZERO;
-    }
     let (s, c) = sin_cos_quarter_pi(FRAC_PI_4 * (num / den));
     // The y-major wedge's angle is pi/2 - phi: sine and cosine swap.
-    if x_major {
+    let d = if x_major {
         Vec2::new(r * c, r * s)
     } else {
         Vec2::new(r * s, r * c)
+    };
+    // The centre (a selection, not a branch, so lane loops over it vectorise).
+    if den == 0.0 {
+        Vec2::ZERO
+    } else {
+        d
     }
 }
 
@@ -151,16 +154,16 @@ pub fn power_heuristic(nf: f32, f_pdf: f32, ng: f32, g_pdf: f32) -> f32 {
     let f = nf * f_pdf;
     let g = ng * g_pdf;
     let f2 = f * f;
+    let denom = f2 + g * g;
+    // Selections rather than branches (both sides are computed), so that lane loops
+    // over it vectorise (`integrator::wavefront`).
+    let w = if denom == 0.0 { 0.0 } else { f2 / denom };
     // An infinite f (delta-like density) takes all the weight; without this the
     // ratio would be inf/inf.
     if f2.is_infinite() {
-        return 1.0;
-    }
-    let denom = f2 + g * g;
-    if denom == 0.0 {
-        0.0
+        1.0
     } else {
-        f2 / denom
+        w
     }
 }
 

@@ -60,10 +60,13 @@ pub fn uniform_area_pdf_to_solid_angle(p_ref: Vec3, p: Vec3, n: Vec3, area: f32)
     let d2 = wi.length_squared();
     // |cos| = |n . wi| / d, so d^2 / |cos| = d^3 / |n . wi|.
     let n_dot = n.dot(wi).abs();
-    if n_dot == 0.0 || d2 == 0.0 || area == 0.0 {
-        return 0.0;
+    let pdf = d2 * d2.sqrt() / (n_dot * area);
+    // A selection, not a branch, so lane loops over it vectorise.
+    if (n_dot == 0.0) | (d2 == 0.0) | (area == 0.0) {
+        0.0
+    } else {
+        pdf
     }
-    d2 * d2.sqrt() / (n_dot * area)
 }
 
 /// Solid angles (sr) between which a triangle may be sampled by the spherical triangle

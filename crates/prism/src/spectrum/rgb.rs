@@ -48,10 +48,14 @@ impl SigmoidPolynomial {
 
 #[inline]
 fn sigmoid(x: f32) -> f32 {
+    let s = 0.5 + x / (2.0 * (1.0 + x * x).sqrt());
+    // Selections, not branches, so lane loops over it vectorise.
+    let limit = if x > 0.0 { 1.0 } else { 0.0 };
     if x.is_infinite() {
-        return if x > 0.0 { 1.0 } else { 0.0 };
+        limit
+    } else {
+        s
     }
-    0.5 + x / (2.0 * (1.0 + x * x).sqrt())
 }
 
 /// The sRGB coefficient table: for the largest component index, its value z (on a
