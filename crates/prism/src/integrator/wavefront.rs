@@ -372,7 +372,12 @@ impl Lanes {
         let mut b2 = [0.0f32; W];
         let mut v = [V3::default(), V3::default(), V3::default()];
         let mut light = [-1i64; W];
-        let mut kind = [Kind::Dielectric { eta: 1.5 }; W];
+        // Lanes without a hit keep a black diffuse kind; their results are discarded.
+        let mut kind = [Kind::Diffuse {
+            a: 0.0,
+            b: 0.0,
+            c: [0.0; 3],
+        }; W];
         let mut flip = [false; W];
         // Closest hits, one ray at a time, and the gathers.
         let mut m = self.active;
