@@ -155,6 +155,29 @@ fn two_lights_black_default_and_reversed_surfaces_match_path_li() {
 }
 
 /// The camera is the scalar code's, one lane at a time: a thin lens works as well.
+/// Smooth meshes: interpolated shading normals (the frame, the BSDF's cosines), the
+/// geometric normal turned to their side (the offsets), on diffuse and glass objects.
+#[test]
+fn vertex_normals_match_path_li() {
+    let smooth = |material: &str, at: &str| {
+        format!(
+            r#"
+AttributeBegin
+  {material}
+  Translate {at}
+  Shape "trianglemesh" "point3 P" [ 0.35 0 0  -0.35 0 0  0 0.35 0  0 -0.35 0  0 0 0.35  0 0 -0.35 ]
+    "normal N" [ 1 0 0  -1 0 0  0 1 0  0 -1 0  0 0 1  0 0 -1 ]
+    "integer indices" [ 0 2 4  2 1 4  1 3 4  3 0 4  2 0 5  1 2 5  3 1 5  0 3 5 ]
+AttributeEnd
+"#
+        )
+    };
+    let objects = smooth(r#"NamedMaterial "white""#, "-0.4 -0.6 -0.2")
+        + &smooth(r#"NamedMaterial "glass""#, "0.4 -0.6 0.3");
+    let src = room(PINHOLE, INDEPENDENT, CEILING_LIGHT, &objects);
+    assert_matches_path_li(&src, "vertex normals");
+}
+
 #[test]
 fn thin_lens_camera_matches_path_li() {
     let cam = r#"Camera "perspective" "float fov" 39.3 "float lensradius" 0.08 "float focaldistance" 3.2"#;
@@ -171,7 +194,8 @@ fn other_scenes_are_left_to_path_li() {
 Texture "checks" "spectrum" "checkerboard" "rgb tex1" [ 1 1 1 ] "rgb tex2" [ 0 0 0 ]
 Material "diffuse" "texture reflectance" "checks"
 Shape "trianglemesh" "integer indices" [ 0 1 2 ] "point3 P" [ 0 0 0  0.2 0 0  0 0.2 0 ]"#;
-    let normals = r#"Shape "trianglemesh" "integer indices" [ 0 1 2 ] "point3 P" [ 0 0 0  0.2 0 0  0 0.2 0 ]
+    let smooth_light = r#"AreaLightSource "diffuse" "rgb L" [ 1 1 1 ]
+Shape "trianglemesh" "integer indices" [ 0 1 2 ] "point3 P" [ 0 0 0  0.2 0 0  0 0.2 0 ]
   "normal N" [ 0 0 1  0 0 1  0 0 1 ]"#;
     let metal = r#"Material "conductor"
 Shape "trianglemesh" "integer indices" [ 0 1 2 ] "point3 P" [ 0 0 0  0.2 0 0  0 0.2 0 ]"#;
@@ -186,8 +210,8 @@ Shape "trianglemesh" "integer indices" [ 0 1 2 ] "point3 P" [ 0 0 0  0.2 0 0  0 
             room(PINHOLE, INDEPENDENT, CEILING_LIGHT, textured),
         ),
         (
-            "vertex normals",
-            room(PINHOLE, INDEPENDENT, CEILING_LIGHT, normals),
+            "an emitter with vertex normals",
+            room(PINHOLE, INDEPENDENT, CEILING_LIGHT, smooth_light),
         ),
         (
             "conductor",

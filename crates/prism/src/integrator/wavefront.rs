@@ -20,7 +20,7 @@
 use crate::camera::CameraSample;
 use crate::film::{FilterSampler, Pixel};
 use crate::geometry::ray::offset_ray_origin;
-use crate::geometry::Ray;
+use crate::geometry::{Frame, Ray};
 use crate::integrator::RayCounter;
 use crate::light::Light;
 use crate::material::fresnel::{fr_dielectric, refract};
@@ -72,6 +72,8 @@ pub struct Wavefront {
     /// Index of a mesh's first light (one per triangle), or -1.
     mesh_light: Vec<i64>,
     lights: Vec<TriLight>,
+    /// Some mesh has vertex normals (interpolated shading normals).
+    any_normals: bool,
     /// The illuminant of the lights' RGB spectra at 1 nm, 360-830 nm.
     illuminant: Vec<f32>,
     max_depth: u32,
@@ -129,6 +131,7 @@ impl Wavefront {
                 _ => None,
             })
             .collect::<Option<Vec<_>>>()?;
+        let mut any_normals = false;
         let mut mesh_kind = Vec::with_capacity(scene.shapes.meshes.len());
         let mut mesh_light = Vec::with_capacity(scene.shapes.meshes.len());
         for (i, m) in scene.shapes.meshes.iter().enumerate() {
@@ -136,10 +139,14 @@ impl Wavefront {
                 mesh: i as u32,
                 tri: 0,
             };
-            if !m.n.is_empty() || scene.shapes.alpha(any_tri).is_some() {
+            let info = scene.mesh_info[i];
+            // Emitters with vertex normals are sampled by `Shapes::sample_from`, which
+            // the lanes do not follow.
+            let normals_on_light = !m.n.is_empty() && info.area_light.is_some();
+            if normals_on_light || scene.shapes.alpha(any_tri).is_some() {
                 return None;
             }
-            let info = scene.mesh_info[i];
+            any_normals |= !m.n.is_empty();
             mesh_kind.push(info.material);
             mesh_light.push(info.area_light.map_or(-1, i64::from));
         }
@@ -176,6 +183,7 @@ impl Wavefront {
             mesh_kind,
             mesh_light,
             lights,
+            any_normals,
             illuminant: (0..=470)
                 .map(|i| illuminant.eval(360.0 + i as f32))
                 .collect(),
@@ -379,6 +387,9 @@ impl Lanes {
             c: [0.0; 3],
         }; W];
         let mut flip = [false; W];
+        // Vertex normals where the mesh has them (zero otherwise, which leaves the
+        // shading normal the geometric one, as for a degenerate interpolation).
+        let mut vn = [V3::default(), V3::default(), V3::default()];
         // Closest hits, one ray at a time, and the gathers.
         let mut m = self.active;
         while m != 0 {
@@ -408,11 +419,19 @@ impl Lanes {
             let first = wf.mesh_light[mesh as usize];
             light[i] = if first < 0 { -1 } else { first + tri as i64 };
             kind[i] = wf.kinds[wf.mesh_kind[mesh as usize] as usize];
-            flip[i] = scene.shapes.meshes[mesh as usize].flip_normals;
+            let m = &scene.shapes.meshes[mesh as usize];
+            flip[i] = m.flip_normals;
+            if !m.n.is_empty() {
+                let t = &m.indices[3 * tri as usize..3 * tri as usize + 3];
+                for k in 0..3 {
+                    vn[k].set(i, m.n[t[k] as usize]);
+                }
+            }
         }
         let act: [bool; W] = std::array::from_fn(|i| self.active & (1 << i) != 0);
 
-        // The interaction: position, geometric (= shading) normal, wo.
+        // The interaction (`TriangleMesh::surface_with_vertices`): position, geometric
+        // normal `n`, shading normal `ns`, wo.
         let mut p = V3::default();
         let mut n = V3::default();
         let mut wo = V3::default();
@@ -423,6 +442,19 @@ impl Lanes {
             let ng = normalize((p0 - p2).cross(p1 - p2));
             n.set(i, if flip[i] { -ng } else { ng });
             wo.set(i, -self.d.get(i));
+        }
+        let mut ns = n;
+        if wf.any_normals {
+            for i in 0..W {
+                let b0 = 1.0 - b1[i] - b2[i];
+                let s = vn[0].get(i) * b0 + vn[1].get(i) * b1[i] + vn[2].get(i) * b2[i];
+                let s = normalize(s);
+                let ng = n.get(i);
+                // The geometric normal follows the shading normal's side (pbrt-v4).
+                let smooth = s != Vec3::ZERO;
+                n.set(i, if smooth & (ng.dot(s) < 0.0) { -ng } else { ng });
+                ns.set(i, if smooth { s } else { ng });
+            }
         }
 
         // Emission found by the path, MIS-weighted against light sampling at the
@@ -499,16 +531,10 @@ impl Lanes {
         let mut sy = V3::default();
         let mut wo_l = V3::default();
         for i in 0..W {
-            let nv = n.get(i);
-            let sign = 1.0f32.copysign(nv.z);
-            let a = -1.0 / (sign + nv.z);
-            let b = nv.x * nv.y * a;
-            let x = Vec3::new(1.0 + sign * nv.x * nv.x * a, sign * b, -sign * nv.x);
-            let y = Vec3::new(b, sign + nv.y * nv.y * a, -nv.y);
-            let w = wo.get(i);
-            sx.set(i, x);
-            sy.set(i, y);
-            wo_l.set(i, Vec3::new(x.dot(w), y.dot(w), nv.dot(w)));
+            let f = Frame::from_z(ns.get(i));
+            sx.set(i, f.x);
+            sy.set(i, f.y);
+            wo_l.set(i, f.to_local(wo.get(i)));
         }
 
         // Light sampling (diffuse lanes; the others draw the same numbers unused).
@@ -537,7 +563,7 @@ impl Lanes {
             let wi = normalize(pl - p_ref);
             let facing = ll.two_sided[i] | (nl.dot(-wi) >= 0.0);
             // The BSDF's value and density (`Bsdf::eval_with_local_wo`).
-            let wi_z = ni.dot(wi);
+            let wi_z = ns.get(i).dot(wi);
             let same = wi_z * wo_l.z[i] > 0.0;
             let cos = wi_z.abs();
             let p_l = ll.pmf[i] * pdf;
@@ -630,8 +656,12 @@ impl Lanes {
         }
         let mut alive = [false; W];
         for i in 0..W {
-            let wl = wi_l.get(i);
-            let wi = sx.get(i) * wl.x + sy.get(i) * wl.y + n.get(i) * wl.z;
+            let frame = Frame {
+                x: sx.get(i),
+                y: sy.get(i),
+                z: ns.get(i),
+            };
+            let wi = frame.from_local(wi_l.get(i));
             let mut mx = f32::MIN;
             for k in 0..4 {
                 self.beta[k][i] *= weight[k][i];
