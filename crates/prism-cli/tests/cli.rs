@@ -564,6 +564,7 @@ fn info_describes_the_scene_and_lists_what_prism_lacks() {
         "1 meshes (1 triangles); analytic: 2 Sphere",
         "instances:  2 of 1 objects (1 primitives stored, 2 instanced)",
         "lights:     1 Point",
+        "traced:     one path at a time",
         "bounds:     [-1, -1, -1] to [6, 1, 1]",
         "memory:",
         // Unknown parameters are warnings here, and every missing feature is listed.
@@ -572,6 +573,23 @@ fn info_describes_the_scene_and_lists_what_prism_lacks() {
         "s.pbrt:16:1: Shape \"curve\" is not supported",
     ] {
         assert!(out.contains(want), "want {want:?} in:\n{out}");
+    }
+    // A scene the wavefront integrator covers says so, and renders with and without it.
+    dir.write(
+        "box.pbrt",
+        "Film \"rgb\" \"integer xresolution\" 8 \"integer yresolution\" 8\n\
+         Sampler \"independent\" \"integer pixelsamples\" 2\nWorldBegin\n\
+         AttributeBegin\nAreaLightSource \"diffuse\" \"rgb L\" [ 1 1 1 ]\n\
+         Shape \"trianglemesh\" \"integer indices\" [ 0 1 2 ] \"point3 P\" [ -1 -1 2  1 -1 2  0 1 2 ]\n\
+         AttributeEnd\n",
+    );
+    let o = prism(&dir, &["info", "box.pbrt"]);
+    assert_exit(&o, 0);
+    assert!(stdout(&o).contains("traced:     16 paths at a time"));
+    for extra in [&[][..], &["--scalar"][..]] {
+        let mut args = vec!["render", "box.pbrt", "-o", "box.exr", "-q"];
+        args.extend_from_slice(extra);
+        assert_exit(&prism(&dir, &args), 0);
     }
     // A broken scene is still an error.
     dir.write(

@@ -62,6 +62,15 @@ pub fn describe(loaded: &Loaded) -> String {
         "rendering:  {} spp, {:?} sampler, seed {}, max depth {}, {:?} camera",
         st.spp, st.sampler, st.seed, st.max_depth, s.camera.projection
     );
+    let _ = writeln!(
+        out,
+        "traced:     {}",
+        if crate::integrator::wavefront::Wavefront::new(s).is_some() {
+            "16 paths at a time (the wavefront integrator covers the scene)"
+        } else {
+            "one path at a time"
+        }
+    );
     let tris: usize = s.shapes.meshes.iter().map(|m| m.triangle_count()).sum();
     let _ = writeln!(
         out,
