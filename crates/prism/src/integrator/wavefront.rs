@@ -6,9 +6,9 @@
 //! turn into SIMD instructions; the traversal stays one ray at a time.
 //!
 //! It covers the scenes the estimator's parts exist for here (see [`Wavefront::new`]):
-//! triangle meshes without vertex normals, constant diffuse and smooth dielectric
-//! materials, constant diffuse area lights on flat triangles, the independent sampler,
-//! any camera, and the RGB film. Other scenes render with `path::li`. The estimator
+//! triangle meshes (with or without vertex normals), constant diffuse and smooth
+//! dielectric materials, constant diffuse area lights on flat triangles, the independent
+//! sampler, any camera, and the RGB film. Other scenes render with `path::li`. The estimator
 //! is `path::li`'s, with the same random numbers in the same order (each sample keeps
 //! its own stream), so both give the same image up to floating-point rounding (the
 //! tests compare them pixel by pixel).
@@ -23,8 +23,7 @@ use crate::geometry::ray::offset_ray_origin;
 use crate::geometry::{Frame, Ray};
 use crate::integrator::RayCounter;
 use crate::light::Light;
-use crate::material::fresnel::{fr_dielectric, refract};
-use crate::material::Material;
+use crate::material::{DielectricBxdf, Material, TransportMode};
 use crate::sampling::rng::SplitMix64;
 use crate::sampling::warp::{power_heuristic, sample_cosine_hemisphere, sample_uniform_triangle};
 use crate::sampling::{Sampler, SamplerKind};
@@ -47,8 +46,8 @@ enum Kind {
     /// Reflectance `a + b sigmoid(c0 l^2 + c1 l + c2)`, clamped to [0, 1]: a constant
     /// (`b` = 0) or an RGB albedo's sigmoid polynomial (`a` = 0, `b` = 1).
     Diffuse { a: f32, b: f32, c: [f32; 3] },
-    /// A smooth dielectric of relative index `eta` (not 1).
-    Dielectric { eta: f32 },
+    /// A smooth dielectric (of relative index other than 1), sampled by its BxDF.
+    Dielectric(DielectricBxdf),
 }
 
 /// A diffuse area light on a flat triangle, emitting an RGB illuminant spectrum:
@@ -68,7 +67,7 @@ struct TriLight {
 #[derive(Clone, Debug)]
 pub struct Wavefront {
     kinds: Vec<Kind>,
-    mesh_kind: Vec<u32>,
+    mesh_material: Vec<u32>,
     /// Index of a mesh's first light (one per triangle), or -1.
     mesh_light: Vec<i64>,
     lights: Vec<TriLight>,
@@ -126,13 +125,14 @@ impl Wavefront {
                         && matches!(roughness.v, FloatTexture::Constant(_))
                         && roughness.distribution(&no_tex).effectively_smooth() =>
                 {
-                    Some(Kind::Dielectric { eta: *eta })
+                    let distrib = roughness.distribution(&no_tex);
+                    Some(Kind::Dielectric(DielectricBxdf::new(*eta, distrib)))
                 }
                 _ => None,
             })
             .collect::<Option<Vec<_>>>()?;
         let mut any_normals = false;
-        let mut mesh_kind = Vec::with_capacity(scene.shapes.meshes.len());
+        let mut mesh_material = Vec::with_capacity(scene.shapes.meshes.len());
         let mut mesh_light = Vec::with_capacity(scene.shapes.meshes.len());
         for (i, m) in scene.shapes.meshes.iter().enumerate() {
             let any_tri = ShapeRef::Triangle {
@@ -147,7 +147,7 @@ impl Wavefront {
                 return None;
             }
             any_normals |= !m.n.is_empty();
-            mesh_kind.push(info.material);
+            mesh_material.push(info.material);
             mesh_light.push(info.area_light.map_or(-1, i64::from));
         }
         let mut illuminant = None;
@@ -180,7 +180,7 @@ impl Wavefront {
         let illuminant = illuminant?;
         Some(Self {
             kinds,
-            mesh_kind,
+            mesh_material,
             mesh_light,
             lights,
             any_normals,
@@ -418,7 +418,7 @@ impl Lanes {
             }
             let first = wf.mesh_light[mesh as usize];
             light[i] = if first < 0 { -1 } else { first + tri as i64 };
-            kind[i] = wf.kinds[wf.mesh_kind[mesh as usize] as usize];
+            kind[i] = wf.kinds[wf.mesh_material[mesh as usize] as usize];
             let m = &scene.shapes.meshes[mesh as usize];
             flip[i] = m.flip_normals;
             if !m.n.is_empty() {
@@ -503,7 +503,6 @@ impl Lanes {
         let mut diffuse = [false; W];
         let (mut ra, mut rb, mut c0, mut c1, mut c2) =
             ([0.0; W], [0.0; W], [0.0; W], [0.0; W], [0.0; W]);
-        let mut eta = [1.0f32; W];
         for i in 0..W {
             match kind[i] {
                 Kind::Diffuse { a, b, c } => {
@@ -511,7 +510,7 @@ impl Lanes {
                     (ra[i], rb[i]) = (a, b);
                     [c0[i], c1[i], c2[i]] = c;
                 }
-                Kind::Dielectric { eta: e } => eta[i] = e,
+                Kind::Dielectric(_) => {}
             }
         }
         let mut r = [[0.0f32; W]; 4];
@@ -636,23 +635,33 @@ impl Lanes {
             ok[i] = diffuse[i] & !black[i] & (q != 0.0) & (z != 0.0);
         }
         let mut specular = [false; W];
-        if (0..W).any(|i| act[i] && !diffuse[i]) {
-            for i in 0..W {
-                if act[i] && !diffuse[i] {
-                    (ok[i], specular[i]) = (false, true);
-                    if let Some((wi, f, q, etap)) = dielectric_sample(wo_l.get(i), eta[i], uc[i]) {
-                        wi_l.set(i, wi);
-                        pdf[i] = q;
-                        for k in 0..4 {
-                            weight[k][i] = f * (wi.z.abs() / q);
-                        }
-                        if let Some(e) = etap {
-                            self.eta_scale[i] *= e * e;
-                        }
-                        ok[i] = true;
-                    }
-                }
+        // Dielectric lanes, one at a time with the BxDF's own sampling (the checks are
+        // `Bsdf::sample_f_with_local_wo`'s).
+        for i in 0..W {
+            let Kind::Dielectric(bxdf) = &kind[i] else {
+                continue;
+            };
+            if !act[i] {
+                continue;
             }
+            (ok[i], specular[i]) = (false, true);
+            let u = Vec2::new(bu0[i], bu1[i]);
+            let Some(bs) = bxdf.sample_f(wo_l.get(i), uc[i], u, TransportMode::Radiance) else {
+                continue;
+            };
+            if bs.f.is_zero() || bs.pdf == 0.0 || bs.wi.z == 0.0 {
+                continue;
+            }
+            wi_l.set(i, bs.wi);
+            pdf[i] = bs.pdf;
+            let w = bs.f * (bs.wi.z.abs() / bs.pdf);
+            for k in 0..4 {
+                weight[k][i] = w.0[k];
+            }
+            if bs.is_transmission() {
+                self.eta_scale[i] *= bs.eta * bs.eta;
+            }
+            ok[i] = true;
         }
         let mut alive = [false; W];
         for i in 0..W {
@@ -687,31 +696,6 @@ impl Lanes {
         self.active = (0..W).fold(0, |m, i| m | (alive[i] as u32) << i);
         started & !self.active
     }
-}
-
-/// `DielectricBxdf::sample_f` for a smooth interface in the local frame: (wi, f, pdf,
-/// eta crossed if transmitted), or `None` where it gives no sample.
-#[inline(always)]
-fn dielectric_sample(wo: Vec3, eta: f32, uc: f32) -> Option<(Vec3, f32, f32, Option<f32>)> {
-    let r = fr_dielectric(wo.z, eta);
-    let t = 1.0 - r;
-    if r == 0.0 && t == 0.0 {
-        return None;
-    }
-    let (pr, pt) = (r, t);
-    let s = if uc < pr / (pr + pt) {
-        let wi = Vec3::new(-wo.x, -wo.y, wo.z);
-        (wi, r / wi.z.abs(), pr / (pr + pt), None)
-    } else {
-        let (wi, etap) = refract(wo, Vec3::Z, eta)?;
-        (
-            wi,
-            t / wi.z.abs() / (etap * etap),
-            pt / (pr + pt),
-            Some(etap),
-        )
-    };
-    (s.1 != 0.0 && s.2 != 0.0 && s.0.z != 0.0).then_some(s)
 }
 
 /// Renders `count` samples (from `first`) of every pixel of the tile `x0..x1, y0..y1`
