@@ -161,7 +161,6 @@ pub fn render(
                     let mut sampler = Sampler::new(scene.settings.sampler, spp, opts.seed);
                     let mut counter = RayCounter::default();
                     let mut bad = 0u64;
-                    let mut k = 0;
                     if let Some(wf) = &wf {
                         // Every pixel's samples from `first`, in row order; the scene
                         // has no spectral film (the wavefront does not cover it).
@@ -176,51 +175,52 @@ pub fn render(
                             (first, count),
                             &mut counter,
                         );
-                        k = px.len();
-                    }
-                    for y in (y0..y1).filter(|_| wf.is_none()) {
-                        for x in x0..x1 {
-                            let pixel = &mut px[k];
-                            let bk = k * nb..(k + 1) * nb;
-                            k += 1;
-                            for s in first..first + count {
-                                let (x, y) = (x + bx, y + by);
-                                let (l, lambda, weight) = camera_sample(
-                                    scene,
-                                    &filter,
-                                    (x, y),
-                                    s,
-                                    &mut sampler,
-                                    &mut counter,
-                                );
-                                let max_c = scene.settings.max_component;
-                                if l.is_finite() {
-                                    // The exposure (shutter length times ISO / 100) is
-                                    // the sensor's: pbrt-v4 applies it to the RGB
-                                    // and not to the spectral buckets.
-                                    let exposed = l * scene.settings.exposure;
-                                    pixel.add(exposed, &lambda, weight, max_c);
-                                    if let Some(sp) = &spectral {
-                                        SpectralBuckets::add(
-                                            sp,
-                                            &mut buckets.sums[bk.clone()],
-                                            &mut buckets.weights[bk.clone()],
-                                            l,
-                                            &lambda,
-                                            weight,
-                                            max_c,
-                                        );
-                                    }
-                                } else {
-                                    bad += 1;
-                                    pixel.add_dropped(weight);
-                                    if let Some(sp) = &spectral {
-                                        SpectralBuckets::add_dropped(
-                                            sp,
-                                            &mut buckets.weights[bk.clone()],
-                                            &lambda,
-                                            weight,
-                                        );
+                    } else {
+                        let mut k = 0;
+                        for y in y0..y1 {
+                            for x in x0..x1 {
+                                let pixel = &mut px[k];
+                                let bk = k * nb..(k + 1) * nb;
+                                k += 1;
+                                for s in first..first + count {
+                                    let (x, y) = (x + bx, y + by);
+                                    let (l, lambda, weight) = camera_sample(
+                                        scene,
+                                        &filter,
+                                        (x, y),
+                                        s,
+                                        &mut sampler,
+                                        &mut counter,
+                                    );
+                                    let max_c = scene.settings.max_component;
+                                    if l.is_finite() {
+                                        // The exposure (shutter length times ISO / 100) is
+                                        // the sensor's: pbrt-v4 applies it to the RGB
+                                        // and not to the spectral buckets.
+                                        let exposed = l * scene.settings.exposure;
+                                        pixel.add(exposed, &lambda, weight, max_c);
+                                        if let Some(sp) = &spectral {
+                                            SpectralBuckets::add(
+                                                sp,
+                                                &mut buckets.sums[bk.clone()],
+                                                &mut buckets.weights[bk.clone()],
+                                                l,
+                                                &lambda,
+                                                weight,
+                                                max_c,
+                                            );
+                                        }
+                                    } else {
+                                        bad += 1;
+                                        pixel.add_dropped(weight);
+                                        if let Some(sp) = &spectral {
+                                            SpectralBuckets::add_dropped(
+                                                sp,
+                                                &mut buckets.weights[bk.clone()],
+                                                &lambda,
+                                                weight,
+                                            );
+                                        }
                                     }
                                 }
                             }
