@@ -189,6 +189,9 @@ fn thin_lens_camera_matches_path_li() {
 fn other_scenes_are_left_to_path_li() {
     let covered = room(PINHOLE, INDEPENDENT, CEILING_LIGHT, "");
     assert!(Wavefront::new(&scene(&covered)).is_some());
+    // A material that no shape uses does not matter.
+    let unused = r#"MakeNamedMaterial "gold" "string type" "conductor""#;
+    assert!(Wavefront::new(&scene(&room(PINHOLE, INDEPENDENT, CEILING_LIGHT, unused))).is_some());
     let sphere = r#"Shape "sphere" "float radius" 0.3"#;
     let textured = r#"
 Texture "checks" "spectrum" "checkerboard" "rgb tex1" [ 1 1 1 ] "rgb tex2" [ 0 0 0 ]

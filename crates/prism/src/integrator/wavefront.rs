@@ -100,10 +100,22 @@ impl Wavefront {
             n: Vec3::Z,
             uv: Vec2::ZERO,
         };
+        // Only the materials some mesh uses must have a kind.
+        let mut used = vec![false; scene.materials.len()];
+        for info in &scene.mesh_info {
+            used[info.material as usize] = true;
+        }
+        let unused = Kind::Diffuse {
+            a: 0.0,
+            b: 0.0,
+            c: [0.0; 3],
+        };
         let kinds = scene
             .materials
             .iter()
-            .map(|m| match m {
+            .zip(&used)
+            .map(|(m, &used)| match m {
+                _ if !used => Some(unused),
                 Material::Diffuse {
                     reflectance: SpectrumTexture::Constant(Spectrum::Constant(v)),
                 } => Some(Kind::Diffuse {
