@@ -3,7 +3,7 @@
 //! task, and every sample's random numbers depend only on (pixel, index, seed), so the
 //! image is bit-identical for any thread count.
 
-use crate::camera::CameraSample;
+use crate::camera::{CameraRay, CameraSample};
 use crate::film::{clamped_rgb, Film, Filter, FilterSampler, Pixel, SpectralBuckets};
 use crate::integrator::{lightpath, path, volpath, wavefront, RayCounter};
 use crate::sampling::Sampler;
@@ -318,23 +318,33 @@ fn camera_sample(
     sampler: &mut Sampler,
     counter: &mut RayCounter,
 ) -> (SampledSpectrum, SampledWavelengths, f32) {
-    sampler.start_pixel_sample((x, y), s);
-    let (offset, weight) = filter.sample(sampler.get_pixel_2d());
-    let p_film = Vec2::new(x as f32 + 0.5, y as f32 + 0.5) + offset;
+    let (p_film, weight) = film_position(filter, (x, y), s, sampler);
     let (l, lambda) = trace(scene, p_film, sampler, counter);
     (l, lambda, weight)
 }
 
-/// The radiance a camera ray through film position `p_film` brings, times the camera's
-/// ray weight and before the exposure, at the sample's wavelengths (the sampler is at
-/// the sample's first dimension after the film position).
+/// Starts the sampler on sample `s` of pixel `(x, y)` and places the sample on the film
+/// by the filter's importance sampling: the film position and the filter weight.
 #[inline(always)]
-fn trace(
+pub(crate) fn film_position(
+    filter: &FilterSampler,
+    (x, y): (u32, u32),
+    s: u32,
+    sampler: &mut Sampler,
+) -> (Vec2, f32) {
+    sampler.start_pixel_sample((x, y), s);
+    let (offset, weight) = filter.sample(sampler.get_pixel_2d());
+    (Vec2::new(x as f32 + 0.5, y as f32 + 0.5) + offset, weight)
+}
+
+/// The camera ray through film position `p_film` (`None` where the lens blocks it) and
+/// the sample's wavelengths, from the sampler's next dimensions (time, lens, wavelength).
+#[inline(always)]
+pub(crate) fn camera_ray(
     scene: &Scene,
     p_film: Vec2,
     sampler: &mut Sampler,
-    counter: &mut RayCounter,
-) -> (SampledSpectrum, SampledWavelengths) {
+) -> (Option<CameraRay>, SampledWavelengths) {
     let time = sampler.get_1d();
     let p_lens = sampler.get_2d();
     let u_lambda = sampler.get_1d();
@@ -347,8 +357,23 @@ fn trace(
         p_lens,
         time,
     };
+    let ray = scene.camera.sample_ray(&cs, &mut lambda);
+    (ray, lambda)
+}
+
+/// The radiance a camera ray through film position `p_film` brings, times the camera's
+/// ray weight and before the exposure, at the sample's wavelengths (the sampler is at
+/// the sample's first dimension after the film position).
+#[inline(always)]
+fn trace(
+    scene: &Scene,
+    p_film: Vec2,
+    sampler: &mut Sampler,
+    counter: &mut RayCounter,
+) -> (SampledSpectrum, SampledWavelengths) {
+    let (ray, mut lambda) = camera_ray(scene, p_film, sampler);
     // A ray the lens blocks is a sample of zero.
-    let l = match scene.camera.sample_ray(&cs, &mut lambda) {
+    let l = match ray {
         Some(c) => {
             // Direct calls, so path::li stays inlinable.
             let l = match scene.settings.integrator {

@@ -114,7 +114,7 @@ fn bits(film: &Film) -> Vec<[u64; 4]> {
 
 /// Renders `scene` on 1 and 3 threads: a lit image, the same rays, no non-finite
 /// sample, bit-identical films. Returns the one-thread statistics.
-fn assert_thread_independent(scene: &Scene, what: &str) -> RenderStats {
+pub(crate) fn assert_thread_independent(scene: &Scene, what: &str) -> RenderStats {
     let (f1, s1) = render_on(scene, 1);
     let (f3, s3) = render_on(scene, 3);
     assert_lit(&f1, what);
@@ -283,21 +283,4 @@ fn lightpath_gives_bit_identical_films_on_one_and_three_threads() {
         32 * 32 * 8,
         "one light path per pixel sample"
     );
-}
-
-/// The wavefront integrator refills its lanes in a fixed order within each tile, so its
-/// image does not depend on the thread count either.
-#[test]
-fn wavefront_gives_bit_identical_films_on_one_and_three_threads() {
-    let src = cornell(r#"Sampler "independent" "integer pixelsamples" 8"#);
-    // The box alone (spheres, metal and blackbody lights are left to path::li).
-    let src: String = src
-        .lines()
-        .filter(|l| !l.contains("sphere") && !l.contains("conductor") && !l.contains("dielectric"))
-        .collect::<Vec<_>>()
-        .join("\n")
-        .replace(r#""blackbody L" 5000"#, r#""rgb L" [ 1.2 1 0.8 ]"#);
-    let scene = load_src(&src, "box.pbrt");
-    assert!(prism::integrator::wavefront::Wavefront::new(&scene).is_some());
-    assert_thread_independent(&scene, "wavefront");
 }

@@ -184,6 +184,15 @@ fn thin_lens_camera_matches_path_li() {
     assert_matches_path_li(&room(cam, INDEPENDENT, CEILING_LIGHT, GLASS), "thin lens");
 }
 
+/// The lanes of a tile are refilled in a fixed order, so the film does not depend on
+/// the thread count either.
+#[test]
+fn films_are_bit_identical_on_one_and_three_threads() {
+    let s = scene(&room(PINHOLE, INDEPENDENT, CEILING_LIGHT, GLASS));
+    assert!(Wavefront::new(&s).is_some());
+    crate::determinism::assert_thread_independent(&s, "wavefront");
+}
+
 /// Scenes with anything the lanes do not evaluate render one path at a time.
 #[test]
 fn other_scenes_are_left_to_path_li() {

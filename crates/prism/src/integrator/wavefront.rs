@@ -17,19 +17,20 @@
 // The reflectance is clamped as `Material::bxdf` does (max, then min: NaN becomes 0).
 #![allow(clippy::needless_range_loop, clippy::manual_clamp)]
 
-use crate::camera::CameraSample;
 use crate::film::{FilterSampler, Pixel};
 use crate::geometry::ray::offset_ray_origin;
 use crate::geometry::{Frame, Ray};
 use crate::integrator::RayCounter;
 use crate::light::Light;
 use crate::material::{DielectricBxdf, Material, TransportMode};
+use crate::render::{camera_ray, film_position};
 use crate::sampling::rng::SplitMix64;
 use crate::sampling::warp::{power_heuristic, sample_cosine_hemisphere, sample_uniform_triangle};
 use crate::sampling::{Sampler, SamplerKind};
 use crate::scene::{IntegratorKind, Scene};
 use crate::shape::{uniform_area_pdf_to_solid_angle, ShapeRef};
 use crate::spectrum::rgb::SigmoidPolynomial;
+use crate::spectrum::spectra::DenseSpectrum;
 use crate::spectrum::{SampledSpectrum, SampledWavelengths, Spectrum};
 use crate::texture::{FloatTexture, SpectrumTexture, TextureEvalContext};
 use glam::{Vec2, Vec3};
@@ -73,8 +74,8 @@ pub struct Wavefront {
     lights: Vec<TriLight>,
     /// Some mesh has vertex normals (interpolated shading normals).
     any_normals: bool,
-    /// The illuminant of the lights' RGB spectra at 1 nm, 360-830 nm.
-    illuminant: Vec<f32>,
+    /// The illuminant of the lights' RGB spectra (the colour space's).
+    illuminant: &'static DenseSpectrum,
     max_depth: u32,
 }
 
@@ -134,11 +135,11 @@ impl Wavefront {
                     if *eta != 0.0
                         && *eta != 1.0
                         && matches!(roughness.u, FloatTexture::Constant(_))
-                        && matches!(roughness.v, FloatTexture::Constant(_))
-                        && roughness.distribution(&no_tex).effectively_smooth() =>
+                        && matches!(roughness.v, FloatTexture::Constant(_)) =>
                 {
                     let distrib = roughness.distribution(&no_tex);
-                    Some(Kind::Dielectric(DielectricBxdf::new(*eta, distrib)))
+                    (distrib.effectively_smooth())
+                        .then(|| Kind::Dielectric(DielectricBxdf::new(*eta, distrib)))
                 }
                 _ => None,
             })
@@ -196,9 +197,7 @@ impl Wavefront {
             mesh_light,
             lights,
             any_normals,
-            illuminant: (0..=470)
-                .map(|i| illuminant.eval(360.0 + i as f32))
-                .collect(),
+            illuminant,
             max_depth: s.max_depth,
         })
     }
@@ -250,17 +249,6 @@ fn get_2d(st: &mut [u64; W]) -> (F, F) {
     (a, b)
 }
 
-/// `Vec3::normalize_or_zero` with `&` for glam's `&&`, so lane loops over it vectorise.
-#[inline(always)]
-fn normalize(v: Vec3) -> Vec3 {
-    let r = 1.0 / v.length();
-    if r.is_finite() & (r > 0.0) {
-        v * r
-    } else {
-        Vec3::ZERO
-    }
-}
-
 /// Per-lane light data, gathered from the tables by a scalar loop so the arithmetic
 /// that follows reads plain arrays.
 #[derive(Default)]
@@ -304,7 +292,7 @@ impl LightLanes {
 }
 
 /// The path state of [`W`] lanes, structure of arrays.
-pub struct Lanes {
+struct Lanes {
     o: V3,
     d: V3,
     beta: [F; 4],
@@ -319,8 +307,8 @@ pub struct Lanes {
     depth: [u32; W],
     rng: [u64; W],
     /// Bit i: lane i's path goes on.
-    pub active: u32,
-    pub rays: RayCounter,
+    active: u32,
+    rays: RayCounter,
 }
 
 impl Default for Lanes {
@@ -346,7 +334,7 @@ impl Default for Lanes {
 
 impl Lanes {
     /// Starts lane `i` on a camera ray, drawing from the sampler stream `rng`.
-    pub fn start(
+    fn start(
         &mut self,
         wf: &Wavefront,
         i: usize,
@@ -357,18 +345,10 @@ impl Lanes {
         self.o.set(i, ray.o);
         self.d.set(i, ray.d);
         let lam = lambda.lambda();
+        let illum = wf.illuminant.eval_sampled(lambda);
         for k in 0..4 {
             self.lambda[k][i] = lam[k];
-            // `DenseSpectrum::eval`'s interpolation.
-            let x = lam[k] - 360.0;
-            self.illum[k][i] = if (0.0..=470.0).contains(&x) {
-                let j = (x as usize).min(469);
-                let t = x - j as f32;
-                let (a, b) = (wf.illuminant[j], wf.illuminant[j + 1]);
-                a + (b - a) * t
-            } else {
-                0.0
-            };
+            self.illum[k][i] = illum.0[k];
             self.beta[k][i] = 1.0;
             self.l[k][i] = 0.0;
         }
@@ -381,12 +361,12 @@ impl Lanes {
     }
 
     /// The radiance lane `i`'s path brought (once it has ended).
-    pub fn radiance(&self, i: usize) -> SampledSpectrum {
+    fn radiance(&self, i: usize) -> SampledSpectrum {
         SampledSpectrum::new(std::array::from_fn(|k| self.l[k][i]))
     }
 
     /// One vertex of every active lane's path; returns the lanes whose paths ended.
-    pub fn step(&mut self, scene: &Scene, wf: &Wavefront) -> u32 {
+    fn step(&mut self, scene: &Scene, wf: &Wavefront) -> u32 {
         let started = self.active;
         let mut b1 = [0.0f32; W];
         let mut b2 = [0.0f32; W];
@@ -451,7 +431,7 @@ impl Lanes {
             let (p0, p1, p2) = (v[0].get(i), v[1].get(i), v[2].get(i));
             let b0 = 1.0 - b1[i] - b2[i];
             p.set(i, p0 * b0 + p1 * b1[i] + p2 * b2[i]);
-            let ng = normalize((p0 - p2).cross(p1 - p2));
+            let ng = (p0 - p2).cross(p1 - p2).normalize_or_zero();
             n.set(i, if flip[i] { -ng } else { ng });
             wo.set(i, -self.d.get(i));
         }
@@ -460,7 +440,7 @@ impl Lanes {
             for i in 0..W {
                 let b0 = 1.0 - b1[i] - b2[i];
                 let s = vn[0].get(i) * b0 + vn[1].get(i) * b1[i] + vn[2].get(i) * b2[i];
-                let s = normalize(s);
+                let s = s.normalize_or_zero();
                 let ng = n.get(i);
                 // The geometric normal follows the shading normal's side (pbrt-v4).
                 let smooth = s != Vec3::ZERO;
@@ -571,7 +551,7 @@ impl Lanes {
             let p_ref = offset_ray_origin(pi, ni, woi);
             let nl = ll.n.get(i);
             let pdf = uniform_area_pdf_to_solid_angle(p_ref, pl, nl, ll.area[i]);
-            let wi = normalize(pl - p_ref);
+            let wi = (pl - p_ref).normalize_or_zero();
             let facing = ll.two_sided[i] | (nl.dot(-wi) >= 0.0);
             // The BSDF's value and density (`Bsdf::eval_with_local_wo`).
             let wi_z = ns.get(i).dot(wi);
@@ -743,26 +723,15 @@ pub fn render_tile(
             let s = first + (next % count as u64) as u32;
             next += 1;
             let (x, y) = (x0 + k as u32 % width + bx, y0 + k as u32 / width + by);
-            // As `render::camera_sample` and `render::trace`.
-            sampler.start_pixel_sample((x, y), s);
-            let (offset, weight) = filter.sample(sampler.get_pixel_2d());
-            let p_film = Vec2::new(x as f32 + 0.5, y as f32 + 0.5) + offset;
-            let time = sampler.get_1d();
-            let p_lens = sampler.get_2d();
-            let mut lambda = SampledWavelengths::sample_visible(sampler.get_1d());
-            let cs = CameraSample {
-                p_film,
-                p_lens,
-                time,
-            };
-            match scene.camera.sample_ray(&cs, &mut lambda) {
-                Some(c) => {
+            let (p_film, weight) = film_position(filter, (x, y), s, sampler);
+            match camera_ray(scene, p_film, sampler) {
+                (Some(c), lambda) => {
                     lanes.start(wf, i, &c.ray, &lambda, sampler.rng_state());
                     idle &= idle - 1;
                     (job[i], filter_w[i], camera_w[i], lambdas[i]) = (k, weight, c.weight, lambda);
                 }
                 // A ray the lens blocks is a sample of zero.
-                None => px[k].add(SampledSpectrum::ZERO, &lambda, weight, max_c),
+                (None, lambda) => px[k].add(SampledSpectrum::ZERO, &lambda, weight, max_c),
             }
         }
         if lanes.active == 0 {
