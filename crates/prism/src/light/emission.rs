@@ -8,8 +8,12 @@
 //! cone (the falloff stays in `l`, as pbrt-v4), distant lights along parallel rays
 //! through a disk that covers the scene's bounding sphere, and diffuse area lights from
 //! a point uniform by area in a cosine-distributed direction (either side, each half of
-//! the time, for two-sided emitters). Lights at infinity, moving lights and emissive
-//! media are not sampled here yet (`sample_le` returns `None` for them).
+//! the time, for two-sided emitters). Lights at infinity send parallel rays through a
+//! disk of the scene's bounding sphere, as distant lights do, in a direction sampled
+//! from their own distribution (uniform over the sphere, or the environment map's
+//! light-sampling distribution), pbrt-v4's `SampleLe` for them. Moving lights and
+//! emissive media are not sampled here (`sample_le` returns `None` for them; the photon
+//! tracer emits from media itself, `integrator::photon`).
 
 use super::{DiffuseAreaLight, DistantLight, Light, PointLight, SpotLight};
 use crate::geometry::ray::offset_ray_origin;
@@ -72,9 +76,15 @@ impl Light {
             Light::Spot(sl) => spot_le(sl, u_dir, lambda, time)?,
             Light::Distant(dl) => distant_le(dl, u_pos, lambda, time)?,
             Light::DiffuseArea(al) => area_le(al, shapes, u_pos, u_dir, lambda, time)?,
-            Light::UniformInfinite(_)
-            | Light::ImageInfinite(_)
-            | Light::Moving(_)
+            Light::UniformInfinite(il) => {
+                let ls = il.sample_li(il.scene_center, u_dir, lambda, false)?;
+                infinite_le(ls, il.scene_center, il.scene_radius, u_pos, time)?
+            }
+            Light::ImageInfinite(il) => {
+                let ls = il.sample_li(il.scene_center, u_dir, lambda, false)?;
+                infinite_le(ls, il.scene_center, il.scene_radius, u_pos, time)?
+            }
+            Light::Moving(_)
             | Light::MovingArea(_)
             | Light::Volume(_) => return None,
         };
@@ -85,7 +95,12 @@ impl Light {
     pub fn can_sample_le(&self) -> bool {
         matches!(
             self,
-            Light::Point(_) | Light::Spot(_) | Light::Distant(_) | Light::DiffuseArea(_)
+            Light::Point(_)
+                | Light::Spot(_)
+                | Light::Distant(_)
+                | Light::DiffuseArea(_)
+                | Light::UniformInfinite(_)
+                | Light::ImageInfinite(_)
         )
     }
 
@@ -134,6 +149,14 @@ impl Light {
                 };
                 (1.0 / al.area, pdf_dir)
             }
+            Light::UniformInfinite(il) if il.scene_radius > 0.0 => (
+                1.0 / (PI * il.scene_radius * il.scene_radius),
+                il.pdf_li(false),
+            ),
+            Light::ImageInfinite(il) if il.scene_radius > 0.0 => (
+                1.0 / (PI * il.scene_radius * il.scene_radius),
+                il.pdf_li(-w, false),
+            ),
             Light::UniformInfinite(_)
             | Light::ImageInfinite(_)
             | Light::Moving(_)
@@ -141,6 +164,32 @@ impl Light {
             | Light::Volume(_) => (0.0, 0.0),
         }
     }
+}
+
+/// A ray of light from infinity arriving from the sampled direction `ls.wi`: it starts
+/// on the disk of the scene's bounding sphere (centre `c`, radius `r`) facing that
+/// direction, just outside the sphere, so every ray that can reach the scene is drawn.
+fn infinite_le(
+    ls: super::LightLiSample,
+    c: Vec3,
+    r: f32,
+    u: Vec2,
+    time: f32,
+) -> Option<LightLeSample> {
+    if r <= 0.0 || ls.pdf <= 0.0 {
+        return None;
+    }
+    let f = Frame::from_z(ls.wi);
+    let p = sample_uniform_disk_concentric(u);
+    let o = c + r * (ls.wi + p.x * f.x + p.y * f.y);
+    Some(LightLeSample {
+        ray: Ray { o, d: -ls.wi, time },
+        l: ls.l,
+        pdf_pos: 1.0 / (PI * r * r),
+        pdf_dir: ls.pdf,
+        n: Vec3::ZERO,
+        p: o,
+    })
 }
 
 fn point_le(pl: &PointLight, u: Vec2, lambda: &SampledWavelengths, time: f32) -> LightLeSample {
@@ -419,6 +468,59 @@ mod tests {
             } else {
                 assert_eq!(back, 0);
                 assert_eq!(l.pdf_le(n, -n).1, 0.0);
+            }
+        }
+    }
+
+    /// Lights at infinity: the rays through the scene's disk carry the power pbrt-v4's
+    /// `phi` gives (pi r^2 times the radiance over the sphere), and each passes within
+    /// the bounding sphere.
+    #[test]
+    fn infinite_lights_emit_their_power_through_the_scene_disk() {
+        use crate::imageio::RgbImage;
+        let bounds = Bounds3::from_point(Vec3::new(-1.0, 0.0, 2.0))
+            .union_point(Vec3::new(3.0, 1.0, 4.0));
+        let mut uniform = Light::UniformInfinite(super::super::UniformInfiniteLight {
+            l: Spectrum::Constant(0.7),
+            scale: 2.0,
+            scene_center: Vec3::ZERO,
+            scene_radius: 0.0,
+        });
+        // A map with a bright corner, so its sampling distribution is far from uniform.
+        let (w, h) = (16, 8);
+        let pixels = (0..w * h)
+            .map(|i| {
+                let v = if i % w < 3 && i / w < 2 { 40.0 } else { 0.5 + (i % 7) as f32 * 0.1 };
+                [v, 0.8 * v, 0.6 * v]
+            })
+            .collect();
+        let image = RgbImage {
+            width: w as u32,
+            height: h as u32,
+            pixels,
+        };
+        let mut map = Light::ImageInfinite(std::sync::Arc::new(
+            super::super::ImageInfiniteLight::new(
+                Transform::rotate(-90.0, Vec3::X).unwrap(),
+                &image,
+                super::super::EnvMapping::Equirect,
+                1.5,
+            ),
+        ));
+        for l in [&mut uniform, &mut map] {
+            l.preprocess(&bounds);
+            check_power(l, &Shapes::default());
+            let (c, r) = bounds.bounding_sphere();
+            let mut rng = Pcg32::new(2, 8);
+            for _ in 0..1000 {
+                let u1 = Vec2::new(rng.uniform(), rng.uniform());
+                let u2 = Vec2::new(rng.uniform(), rng.uniform());
+                let Some(s) = l.sample_le(&Shapes::default(), u1, u2, &lambda(), 0.0) else {
+                    continue;
+                };
+                let to_c = c - s.ray.o;
+                assert!((to_c.dot(s.ray.d) - r).abs() < 1e-4 * r);
+                assert!((to_c - s.ray.d * to_c.dot(s.ray.d)).length() <= r * (1.0 + 1e-5));
             }
         }
     }

@@ -27,7 +27,8 @@ use std::f32::consts::PI;
 pub struct UniformInfiniteLight {
     pub l: Spectrum,
     pub scale: f32,
-    /// The scene's bounding-sphere radius, set by `Light::preprocess`.
+    /// The scene's bounding sphere, set by `Light::preprocess`.
+    pub scene_center: Vec3,
     pub scene_radius: f32,
 }
 
@@ -90,7 +91,8 @@ pub struct ImageInfiniteLight {
     pub scale: f32,
     distribution: PiecewiseConstant2D,
     compensated: PiecewiseConstant2D,
-    /// The scene's bounding-sphere radius, set by `Light::preprocess`.
+    /// The scene's bounding sphere, set by `Light::preprocess`.
+    pub scene_center: Vec3,
     pub scene_radius: f32,
 }
 
@@ -140,6 +142,7 @@ impl ImageInfiniteLight {
             scale,
             distribution,
             compensated,
+            scene_center: Vec3::ZERO,
             scene_radius: 0.0,
         }
     }

@@ -189,8 +189,11 @@ impl Light {
         let (c, r) = scene_bounds.bounding_sphere();
         match self {
             Light::Distant(l) => (l.scene_center, l.scene_radius) = (c, r),
-            Light::UniformInfinite(l) => l.scene_radius = r,
-            Light::ImageInfinite(l) => Arc::make_mut(l).scene_radius = r,
+            Light::UniformInfinite(l) => (l.scene_center, l.scene_radius) = (c, r),
+            Light::ImageInfinite(l) => {
+                let l = Arc::make_mut(l);
+                (l.scene_center, l.scene_radius) = (c, r);
+            }
             Light::Moving(l) => {
                 if let Light::Distant(d) = &mut Arc::make_mut(l).light {
                     (d.scene_center, d.scene_radius) = (c, r);

@@ -217,6 +217,7 @@ impl Builder {
                 .push(Light::UniformInfinite(UniformInfiniteLight {
                     l,
                     scale,
+                    scene_center: glam::Vec3::ZERO,
                     scene_radius: 0.0,
                 }));
             return Ok(());
