@@ -5,7 +5,7 @@
 
 use crate::camera::{CameraRay, CameraSample};
 use crate::film::{clamped_rgb, Film, Filter, FilterSampler, Pixel, SpectralBuckets};
-use crate::integrator::{lightpath, path, volpath, wavefront, RayCounter};
+use crate::integrator::{lightpath, path, photon, volpath, wavefront, RayCounter};
 use crate::sampling::Sampler;
 use crate::scene::{IntegratorKind, Scene};
 use crate::spectrum::{SampledSpectrum, SampledWavelengths};
@@ -36,6 +36,8 @@ pub struct RenderStats {
     /// Samples per pixel completed by every pixel.
     pub spp_done: u32,
     pub interrupted: bool,
+    /// What the photon passes did (the photon integrators only).
+    pub photons: Option<crate::integrator::photon::sppm::PhotonStats>,
 }
 
 /// Progress reports: samples done so far out of the total planned.
@@ -57,8 +59,20 @@ pub fn render(
     progress: &dyn Progress,
     cancel: &AtomicBool,
 ) -> (Film, RenderStats) {
-    if scene.settings.integrator == IntegratorKind::LightPath {
-        return render_light_paths(scene, opts, progress, cancel);
+    match scene.settings.integrator {
+        IntegratorKind::LightPath => return render_light_paths(scene, opts, progress, cancel),
+        IntegratorKind::Sppm | IntegratorKind::PhotonMap => {
+            // The builder admits only scenes whose lights emit photons.
+            let (w, h) = scene.settings.image_size();
+            return match photon::sppm::render(scene, opts, progress, cancel) {
+                Ok((film, mut stats, photons)) => {
+                    stats.photons = Some(photons);
+                    (film, stats)
+                }
+                Err(_) => (Film::new(w, h), RenderStats::default()),
+            };
+        }
+        _ => {}
     }
     let start = Instant::now();
     let wf = scene
@@ -379,7 +393,9 @@ fn trace(
             let l = match scene.settings.integrator {
                 IntegratorKind::Path => path::li(scene, c.ray, &mut lambda, sampler, counter),
                 IntegratorKind::VolPath => volpath::li(scene, c.ray, &mut lambda, sampler, counter),
-                IntegratorKind::LightPath => unreachable!("light paths start at the lights"),
+                IntegratorKind::LightPath | IntegratorKind::Sppm | IntegratorKind::PhotonMap => {
+                    unreachable!("rendered by their own drivers")
+                }
             };
             l * c.weight
         }

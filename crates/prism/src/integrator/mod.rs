@@ -2,6 +2,7 @@
 
 pub mod lightpath;
 pub mod path;
+pub mod photon;
 pub mod volpath;
 pub mod wavefront;
 

@@ -37,7 +37,7 @@ struct PrevVertex {
 
 /// How a light sample's scattering is evaluated: by a BSDF at a surface or by the
 /// phase function at a point in a medium.
-enum Scatter<'a> {
+pub(crate) enum Scatter<'a> {
     Surface {
         si: &'a SurfaceInteraction,
         bsdf: &'a Bsdf<'a>,
@@ -173,6 +173,7 @@ pub fn li(
                             beta,
                             r_u,
                             depth < max_depth,
+                            true,
                             lambda,
                             sampler,
                             rays,
@@ -328,6 +329,7 @@ pub fn li(
                 beta,
                 r_u,
                 depth < max_depth,
+                true,
                 lambda,
                 sampler,
                 rays,
@@ -388,9 +390,13 @@ pub fn li(
 /// Direct lighting at a scattering vertex by light sampling, with the transmittance of
 /// the media on the way (ratio tracking), MIS-weighted against BSDF or phase sampling
 /// through the rescaled probabilities: `r_p` is the path's `r_u` at the vertex.
+///
+/// With `volume_mis` false a volume light's sample takes the full weight: for callers
+/// whose paths never count a medium's emission themselves (photon mapping's camera
+/// paths).
 #[inline]
 #[allow(clippy::too_many_arguments)]
-fn sample_ld(
+pub(crate) fn sample_ld(
     scene: &Scene,
     scatter: &Scatter,
     (medium, current): (MediumId, Option<&Medium>),
@@ -398,6 +404,7 @@ fn sample_ld(
     beta: SampledSpectrum,
     r_p: SampledSpectrum,
     volume_ok: bool,
+    volume_mis: bool,
     lambda: &SampledWavelengths,
     sampler: &mut Sampler,
     rays: &mut RayCounter,
@@ -575,6 +582,9 @@ fn sample_ld(
             return SampledSpectrum::ZERO;
         };
         r_u *= majorant_at(m, ls.p_light, last_d, lambda);
+        if !volume_mis {
+            r_u = SampledSpectrum::ZERO;
+        }
     }
     let r_l = r_l * r_p * p_l;
     if light.is_delta() {
@@ -634,7 +644,7 @@ fn volume_light_pdf(scene: &Scene, medium: MediumId, p_ref: Vec3, p: Vec3) -> Op
 /// (`Medium::at_wavelengths`) unless it already holds it, any other as the scene holds
 /// it; None for vacuum.
 #[inline]
-fn medium_at<'a>(
+pub(crate) fn medium_at<'a>(
     scene: &'a Scene,
     id: MediumId,
     lambda: &SampledWavelengths,

@@ -11,6 +11,7 @@ pub mod moving;
 pub mod sampler;
 pub mod spot;
 pub mod volume;
+pub mod wavelengths;
 
 pub use distant::DistantLight;
 pub use emission::LightLeSample;
@@ -20,6 +21,7 @@ pub use moving::{MovingAreaLight, MovingLight};
 pub use sampler::PowerLightSampler;
 pub use spot::SpotLight;
 pub use volume::VolumeLight;
+pub use wavelengths::EmissionWavelengths;
 
 use crate::geometry::Bounds3;
 use crate::sampling::rng::hash_float;

@@ -43,6 +43,11 @@ pub enum IntegratorKind {
     /// Light tracing, paths from the lights splatted onto the film
     /// (`integrator::lightpath`).
     LightPath,
+    /// Stochastic progressive photon mapping, on surfaces and in media
+    /// (`integrator::photon::sppm`).
+    Sppm,
+    /// The classic two-pass photon map (prism's "photonmap"; the same module).
+    PhotonMap,
 }
 
 /// Output and sampling settings (pbrt's Film, Sampler and Integrator directives).
@@ -76,6 +81,8 @@ pub struct RenderSettings {
     /// (`integrator::wavefront`; the same estimator). On by default; the command
     /// line's `--scalar` turns it off.
     pub wavefront: bool,
+    /// Photon counts, radius and seed of "sppm" and "photonmap".
+    pub photon: crate::integrator::photon::sppm::PhotonSettings,
 }
 
 /// A scene ready to render.
@@ -102,6 +109,10 @@ pub struct Scene {
     /// Per medium (`media[i]`), the index of its volume light in `lights`, or
     /// `NO_LIGHT`.
     pub volume_light_of: Vec<u32>,
+    /// Per light, the medium a `LightSource` sits in (vacuum for area and volume
+    /// lights, whose media come from their shape or are their own): where photons
+    /// from it start.
+    pub light_media: Vec<MediumId>,
 }
 
 /// No volume light (`Scene::volume_light_of`).
@@ -187,6 +198,7 @@ impl Scene {
             media: Vec::new(),
             camera_medium: MediumId::VACUUM,
             volume_light_of: Vec::new(),
+            light_media: Vec::new(),
         }
     }
 

@@ -123,6 +123,24 @@ pub fn sampled_to_linear_srgb(l: SampledSpectrum, lambda: &SampledWavelengths) -
     [acc.x, acc.y, acc.z]
 }
 
+/// Linear sRGB of unit spectral radiance at the single wavelength `lambda` (nm): the
+/// colour matching functions mapped to sRGB, interpolated as `sampled_to_linear_srgb`
+/// does; zero outside the table. A photon's contribution (one wavelength, its value
+/// already divided by its wavelength density) is this times its value.
+#[inline]
+pub fn wavelength_to_linear_srgb(lambda: f32) -> [f32; 3] {
+    let t = &rgb_cmf().v;
+    let last = (CIE_SAMPLES - 1) as f32;
+    let x = lambda - CIE_LAMBDA_MIN;
+    if !(0.0..=last).contains(&x) {
+        return [0.0; 3];
+    }
+    let k = (x as u32 as usize).min(CIE_SAMPLES - 2);
+    let f = x - k as f32;
+    let v = t[k] + (t[k + 1] - t[k]) * f;
+    [v.x, v.y, v.z]
+}
+
 /// Integral of CIE Y times `s` over 360-830 nm at 1 nm (pbrt-v4 `SpectrumToPhotometric`
 /// without the illuminant special case, which callers apply).
 pub fn inner_product_y(s: impl Fn(f32) -> f32) -> f32 {
@@ -180,6 +198,21 @@ pub fn srgb_encode(v: f32) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// One wavelength's colour is the film's conversion of a sample whose four lanes
+    /// all carry that wavelength with density 1.
+    #[test]
+    fn wavelength_colour_is_the_films_conversion() {
+        for l in [360.0, 412.3, 555.0, 589.4, 700.9, 829.99, 830.0] {
+            let lambda = SampledWavelengths::from_parts([l; 4], [1.0; 4]);
+            let want = sampled_to_linear_srgb(SampledSpectrum::splat(2.5), &lambda);
+            let got = wavelength_to_linear_srgb(l).map(|c| c * 2.5);
+            for c in 0..3 {
+                assert!((want[c] - got[c]).abs() <= 1e-6 * want[c].abs().max(1e-3), "{l}");
+            }
+        }
+        assert_eq!(wavelength_to_linear_srgb(359.0), [0.0; 3]);
+    }
 
     #[test]
     fn cie_y_integral() {

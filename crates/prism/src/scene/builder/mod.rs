@@ -208,6 +208,9 @@ struct Builder {
     objects: instance::Objects,
     warnings: Vec<Warning>,
     missing: Vec<SceneError>,
+    /// The medium each `LightSource` sits in (light index, medium): where photons from
+    /// it start. Area lights take the medium on their emitting side from their shape.
+    light_media: Vec<(usize, MediumId)>,
     textures: texture::Textures,
 }
 
@@ -252,6 +255,7 @@ impl Builder {
             objects: instance::Objects::default(),
             warnings: Vec::new(),
             missing: Vec::new(),
+            light_media: Vec::new(),
             textures: texture::Textures::default(),
         }
     }
@@ -777,10 +781,15 @@ impl ParserTarget for Builder {
     fn light_source(&mut self, class: &str, mut params: ParamSet, loc: &Loc) -> SceneResult<()> {
         self.require_world("LightSource", loc)?;
         params.add_defaults(&self.gs.attributes.light);
-        // A light's own medium does not matter to the integrator (its shadow rays start
-        // at the receiving point), but it must exist.
-        self.current_media("LightSource", loc)?;
-        self.light_source_from(class, params, loc)
+        // Shadow rays start at the receiving point, so only photons ask where a light
+        // sits: in the current interface's outside medium (pbrt-v4's convention).
+        let media = self.current_media("LightSource", loc)?;
+        let first = self.lights.len();
+        self.light_source_from(class, params, loc)?;
+        for i in first..self.lights.len() {
+            self.light_media.push((i, media.outside));
+        }
+        Ok(())
     }
     fn area_light_source(
         &mut self,

@@ -372,19 +372,22 @@ impl Builder {
                 }
                 integrator = IntegratorKind::LightPath;
             }
+            "sppm" => integrator = IntegratorKind::Sppm,
+            "photonmap" => integrator = IntegratorKind::PhotonMap,
             "ambientocclusion" | "aov" | "bdpt" | "mlt" | "randomwalk"
-            | "simplepath" | "simplevolpath" | "sppm" => {
+            | "simplepath" | "simplevolpath" => {
                 // Surveying, the scene is read on as if it asked for "path".
                 self.on_unsupported(self.unsupported(&i_loc, &format!("Integrator \"{i_name}\"")))?;
             }
             other => {
                 return Err(SceneError::at(
                     &i_loc,
-                    format!("unknown integrator \"{other}\" (prism has \"path\", \"volpath\", \"lightpath\")"),
+                    format!("unknown integrator \"{other}\" (prism has \"path\", \"volpath\", \"lightpath\", \"sppm\", \"photonmap\")"),
                 ))
             }
         }
         let max_depth = i_params.get_one_int("maxdepth", 5)?.max(0) as u32;
+        let photon = self.photon_settings(integrator, &i_params, &i_loc, seed)?;
         let regularize = i_params.get_one_bool("regularize", false)?;
         // prism extension: emissive media as lights for next-event estimation (volpath).
         let volume_lights = i_params.get_one_bool("volumelights", true)?;
@@ -434,6 +437,7 @@ impl Builder {
             exposure: exposure_time * iso / 100.0,
             spectral,
             wavefront: true,
+            photon,
         };
         if integrator == IntegratorKind::LightPath {
             // pbrt-v4's limits: camera importance exists for the perspective camera only;
@@ -457,6 +461,9 @@ impl Builder {
                 ));
             }
         }
+        if matches!(integrator, IntegratorKind::Sppm | IntegratorKind::PhotonMap) {
+            self.check_photon_scene(&i_name, &i_loc, spectral.is_some())?;
+        }
         let mut scene = Scene::new(
             self.shapes,
             self.mesh_info,
@@ -468,11 +475,80 @@ impl Builder {
             settings,
         );
         scene.set_media(self.media, camera_medium);
+        scene.light_media = vec![MediumId::VACUUM; scene.lights.len()];
+        for (i, m) in self.light_media {
+            scene.light_media[i] = m;
+        }
         Ok(Loaded {
             scene,
             warnings: self.warnings,
             missing: self.missing,
         })
+    }
+
+    /// The photon integrators' parameters: pbrt-v4's SPPM "photonsperiteration",
+    /// "radius" and "seed", and prism's "photonmap" "photons", "radius" and "seed".
+    fn photon_settings(
+        &mut self,
+        integrator: IntegratorKind,
+        params: &ParamSet,
+        loc: &Loc,
+        seed: u64,
+    ) -> SceneResult<crate::integrator::photon::sppm::PhotonSettings> {
+        use crate::integrator::photon::sppm::PhotonSettings;
+        let progressive = match integrator {
+            IntegratorKind::Sppm => true,
+            IntegratorKind::PhotonMap => false,
+            _ => return Ok(PhotonSettings::default()),
+        };
+        let count_name = if progressive { "photonsperiteration" } else { "photons" };
+        let photons = params.get_one_int(count_name, if progressive { -1 } else { 1_000_000 })?;
+        if photons == 0 || photons < -1 {
+            return Err(SceneError::at(
+                &params.loc_of(count_name).unwrap_or(loc.clone()),
+                format!("\"{count_name}\" must be positive (or -1: one per pixel)"),
+            ));
+        }
+        let radius = params.get_one_float("radius", 1.0)?;
+        if !(radius > 0.0 && radius.is_finite()) {
+            return Err(SceneError::at(
+                &params.loc_of("radius").unwrap_or(loc.clone()),
+                format!("\"radius\" must be positive and finite (got {radius})"),
+            ));
+        }
+        let seed = params.get_one_int("seed", seed as i32)? as u64;
+        Ok(PhotonSettings {
+            photons: photons.max(0) as u64,
+            radius,
+            seed,
+            progressive,
+        })
+    }
+
+    /// What the photon integrators need of a scene: lights that emit photons, media
+    /// the camera paths can cross in closed form (homogeneous), an RGB film.
+    fn check_photon_scene(&self, name: &str, loc: &Loc, spectral: bool) -> SceneResult<()> {
+        let why = if spectral {
+            Some("Film \"rgb\" (the spectral film is not supported)".to_owned())
+        } else if let Some(l) = self
+            .lights
+            .iter()
+            .find(|l| !(l.can_sample_le() || matches!(l, Light::Volume(_))))
+        {
+            Some(format!(
+                "point, spot, distant, area, infinite and volume lights (the scene has {})",
+                l.kind_name()
+            ))
+        } else {
+            self.media
+                .iter()
+                .find(|m| !matches!(m, crate::medium::Medium::Homogeneous(_)))
+                .map(|_| "homogeneous media only (grid media are not supported yet)".to_owned())
+        };
+        match why {
+            Some(why) => Err(SceneError::at(loc, format!("Integrator \"{name}\" needs {why}"))),
+            None => Ok(()),
+        }
     }
 
     /// pbrt-v4's film pixel bounds: "pixelbounds" [x0 x1 y0 y1] in pixels, or

@@ -1,0 +1,48 @@
+//! Photon mapping, spectral: the "wavelength light map". Photons leave the lights in
+//! proportion to their power, each with one wavelength drawn from its light's spectral
+//! power distribution (`light::EmissionWavelengths`), and are traced with the BSDFs and
+//! phase functions at that wavelength, so dispersive glass fans white light into a
+//! rainbow and a sodium lamp's photons carry its lines. They are stored where they
+//! land on non-specular surfaces (a surface map) and where they scatter in media (a
+//! volume map), and camera paths estimate radiance from the photons near them.
+//!
+//! - `tracer.rs`: emission from every kind of light and emissive media, and the photon
+//!   walk (surfaces by BSDF sampling, media by delta tracking, Russian roulette).
+//! - `tree.rs`: the photons' spatial index, a balanced bounding-volume tree over points
+//!   answering ball queries (surface gathering) and capsule queries (the beam radiance
+//!   estimate along camera rays in media).
+//! - `sppm.rs`: stochastic progressive photon mapping (Hachisuka and Jensen 2009, as
+//!   pbrt-v4's `SPPMIntegrator`), extended to media by the beam radiance estimate
+//!   (Jarosz et al. 2008) with a progressive radius (Knaus and Zwicker 2011); it is
+//!   also the classic two-pass photon map ("photonmap") when run with one photon pass.
+//!
+//! Who counts what (so nothing is counted twice), with `s` the scattering vertices of a
+//! camera path before the point it gathers at and `d` those of a photon path before it
+//! was stored, and `maxdepth` D: a surface photon counts where 1 <= d <= D - 1 - s
+//! (direct light, d = 0, is next-event estimation's, with MIS against BSDF sampling),
+//! a volume photon where 0 <= d <= D - 1 - s (single scattering included: the camera
+//! path never scatters in a medium itself), and emission that the camera path meets
+//! is counted by the camera path. Every light path of at most D scattering vertices is
+//! then found exactly once, as by the path tracers.
+
+pub mod sppm;
+pub mod tracer;
+pub mod tree;
+pub mod visible;
+
+use glam::Vec3;
+
+/// A stored photon: where it is, where it was going, its wavelength and power.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Photon {
+    pub p: Vec3,
+    /// Unit direction of travel (the incident direction is `-d`).
+    pub d: Vec3,
+    /// Wavelength, nm.
+    pub lambda: f32,
+    /// Power at `lambda`, already divided by every sampling density (light choice,
+    /// position, direction, wavelength); the estimate divides by the photon count.
+    pub power: f32,
+    /// Scattering events (surface or medium) on the photon's path before this one.
+    pub depth: u32,
+}

@@ -1,0 +1,401 @@
+//! Stochastic progressive photon mapping (Hachisuka and Jensen 2009; pbrt-v4's
+//! `SPPMIntegrator`, PBR book 3rd ed. section 16.2), spectral and in media.
+//!
+//! Each iteration traces one camera path per pixel to its gather points
+//! (`visible::camera_path`), then `photons_per_iteration` photons (`tracer`), indexes
+//! the photons (`tree`) and gathers:
+//!
+//! - at a pixel's surface point, the photons within its radius r: each adds
+//!   W(lambda) f(wo, wi; lambda) Phi to the pixel's flux, at the photon's own
+//!   wavelength lambda (the BSDF built there at that wavelength, W the camera path's
+//!   throughput), converted to linear sRGB by the colour matching functions. The
+//!   radius then shrinks with the photons found, pbrt-v4's update with alpha = 2/3:
+//!   N' = N + alpha M, r' = r sqrt(N' / (N + M)), tau' = (tau + Phi) r'^2 / r^2; the
+//!   pixel's radiance is tau / (N_p pi r^2) for N_p photons emitted in all.
+//! - along a pixel's stretches of medium, the beam radiance estimate (Jarosz et al.
+//!   2008): every volume photon within the radius of the ray adds
+//!   W(lambda) T(t; lambda) p(wo, wi) Phi / (pi r^2), T the transmittance to the
+//!   photon's projection on the ray and p the phase function there. Each iteration's
+//!   estimate is averaged with a radius that shrinks for all pixels alike,
+//!   r_i^2 = r_1^2 prod_{k<i} (k + alpha) / (k + 1) (Knaus and Zwicker 2011's
+//!   progressive schedule for a two-dimensional kernel).
+//!
+//! "photonmap" is the same estimator with one photon map: a single photon pass of
+//! `photons` photons, gathered at a fixed radius by every camera sample.
+
+use super::tracer::{single, trace, PhotonSources, Store};
+use super::tree::PhotonTree;
+use super::visible::{camera_path, CameraPath};
+use super::Photon;
+use crate::film::{Film, FilterSampler};
+use crate::integrator::RayCounter;
+use crate::material::{Bsdf, TransportMode};
+use crate::medium::MediumModel;
+use crate::render::{Progress, RenderOptions, RenderStats};
+use crate::sampling::rng::{hash, SplitMix64};
+use crate::sampling::Sampler;
+use crate::scene::Scene;
+use crate::spectrum::color::wavelength_to_linear_srgb;
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::time::Instant;
+
+/// Photons traced by one task.
+const PHOTON_CHUNK: u64 = 4096;
+
+/// Radius reduction (Hachisuka and Jensen's alpha).
+const ALPHA: f64 = 2.0 / 3.0;
+
+/// How photons are traced and gathered (pbrt-v4's SPPM parameters, and prism's
+/// "photonmap").
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PhotonSettings {
+    /// Photons per iteration (SPPM) or in the one map (photonmap); 0 means one per
+    /// pixel (pbrt-v4's default of -1).
+    pub photons: u64,
+    /// Initial gather radius, world units.
+    pub radius: f32,
+    /// Seed of the photons' random numbers (pbrt-v4's "seed").
+    pub seed: u64,
+    /// Progressive (SPPM): a photon pass per iteration, radii shrinking. Otherwise
+    /// one photon map at a fixed radius, gathered by every camera sample.
+    pub progressive: bool,
+}
+
+impl Default for PhotonSettings {
+    fn default() -> Self {
+        Self {
+            photons: 0,
+            radius: 1.0,
+            seed: 0,
+            progressive: true,
+        }
+    }
+}
+
+/// A pixel's running estimate.
+#[derive(Clone, Copy, Debug, Default)]
+struct PixelState {
+    /// Sum of the camera paths' own light (linear sRGB, filter-weighted).
+    ld: [f64; 3],
+    /// Filter weights summed.
+    weight: f64,
+    /// Progressive surface flux (pbrt-v4's tau) and photon count N, radius r.
+    tau: [f64; 3],
+    n: f64,
+    radius: f64,
+    /// Sum over iterations of the volume estimate.
+    vol: [f64; 3],
+    iterations: u32,
+    dropped: u64,
+}
+
+/// What the photon passes did, for the summary.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct PhotonStats {
+    pub photons_emitted: u64,
+    pub surface_photons: u64,
+    pub volume_photons: u64,
+    /// The largest photon maps (bytes) one iteration held.
+    pub map_bytes: usize,
+    /// Camera samples whose gather point a dispersive interface hid.
+    pub dispersive: u64,
+    pub photon_seconds: f64,
+}
+
+/// Renders `scene` with its photon settings (`scene.settings.photon`); `opts.spp` is the
+/// number of iterations (SPPM) or of camera samples per pixel (photonmap).
+pub fn render(
+    scene: &Scene,
+    opts: &RenderOptions,
+    progress: &dyn Progress,
+    cancel: &AtomicBool,
+) -> Result<(Film, RenderStats, PhotonStats), String> {
+    let start = Instant::now();
+    let settings = scene.settings.photon;
+    let sources = PhotonSources::new(scene)?;
+    let [bx, by, _, _] = scene.settings.pixel_bounds;
+    let (w, h) = scene.settings.image_size();
+    let n_pixels = w as usize * h as usize;
+    let photons_per_pass = if settings.photons == 0 {
+        n_pixels as u64
+    } else {
+        settings.photons
+    };
+    let iterations = opts.spp.max(1);
+    let filter = FilterSampler::new(scene.settings.filter);
+    let mut pixels = vec![
+        PixelState {
+            radius: settings.radius as f64,
+            ..Default::default()
+        };
+        n_pixels
+    ];
+    let mut stats = RenderStats::default();
+    let mut pstats = PhotonStats::default();
+    let rays = std::sync::Mutex::new(RayCounter::default());
+    let done = AtomicU64::new(0);
+    // Work units for progress: each iteration is its pixels and its photons.
+    let per_iter = n_pixels as u64 + if settings.progressive { photons_per_pass } else { 0 };
+    let total = iterations as u64 * per_iter + if settings.progressive { 0 } else { photons_per_pass };
+    let mut vol_r2 = (settings.radius as f64).powi(2);
+    let mut maps: Option<(PhotonTree, PhotonTree)> = None;
+    let mut emitted_total = 0u64;
+
+    for iter in 0..iterations {
+        if cancel.load(Ordering::Relaxed) {
+            stats.interrupted = true;
+            break;
+        }
+        // The photon pass: every iteration for SPPM, once for the photon map.
+        if settings.progressive || maps.is_none() {
+            let t0 = Instant::now();
+            let (surface, volume) = photon_pass(
+                scene,
+                &sources,
+                settings.seed ^ opts.seed,
+                iter,
+                photons_per_pass,
+                cancel,
+                &|n| progress.update(done.fetch_add(n, Ordering::Relaxed) + n, total),
+            );
+            if cancel.load(Ordering::Relaxed) {
+                stats.interrupted = true;
+                break;
+            }
+            pstats.surface_photons += surface.len() as u64;
+            pstats.volume_photons += volume.len() as u64;
+            let maps_now = (PhotonTree::build(surface), PhotonTree::build(volume));
+            pstats.map_bytes = pstats.map_bytes.max(maps_now.0.memory() + maps_now.1.memory());
+            pstats.photon_seconds += t0.elapsed().as_secs_f64();
+            emitted_total += photons_per_pass;
+            maps = Some(maps_now);
+        }
+        let (smap, vmap) = maps.as_ref().expect("photon maps");
+        let inv_photons = 1.0 / photons_per_pass as f64;
+        let fixed_r = settings.radius as f64;
+        let vol_r = if settings.progressive { vol_r2.sqrt() } else { fixed_r };
+
+        // Camera paths and gathering, pixel rows in parallel; each pixel's state is
+        // touched by one task only.
+        let counter_sum: Vec<(RayCounter, u64)> = pixels
+            .par_chunks_mut(w as usize)
+            .enumerate()
+            .map(|(row, states)| {
+                let mut sampler = Sampler::new(scene.settings.sampler, iterations, opts.seed);
+                let mut counter = RayCounter::default();
+                let mut dispersive = 0u64;
+                let y = row as u32 + by;
+                for (col, st) in states.iter_mut().enumerate() {
+                    let x = col as u32 + bx;
+                    let path = camera_path(scene, &filter, (x, y), iter, &mut sampler, &mut counter);
+                    dispersive += path.dispersive as u64;
+                    let radius = if settings.progressive { st.radius } else { fixed_r };
+                    let g = gather(scene, &path, smap, vmap, radius, vol_r);
+                    if !(path.finite && g.finite()) {
+                        st.dropped += 1;
+                        st.weight += path.filter_weight as f64;
+                        st.iterations += 1;
+                        continue;
+                    }
+                    for c in 0..3 {
+                        st.ld[c] += path.ld[c] as f64;
+                        st.vol[c] += g.vol[c] * inv_photons / (std::f64::consts::PI * vol_r * vol_r);
+                    }
+                    st.weight += path.filter_weight as f64;
+                    st.iterations += 1;
+                    if settings.progressive {
+                        let m = g.m as f64;
+                        if m > 0.0 {
+                            let n_new = st.n + ALPHA * m;
+                            let r_new = st.radius * (n_new / (st.n + m)).sqrt();
+                            let k = (r_new / st.radius).powi(2);
+                            for c in 0..3 {
+                                st.tau[c] = (st.tau[c] + g.phi[c]) * k;
+                            }
+                            st.n = n_new;
+                            st.radius = r_new;
+                        }
+                    } else {
+                        // The photon map's density estimate, averaged over samples.
+                        for c in 0..3 {
+                            st.tau[c] += g.phi[c] * inv_photons / (std::f64::consts::PI * fixed_r * fixed_r);
+                        }
+                    }
+                }
+                progress.update(done.fetch_add(w as u64, Ordering::Relaxed) + w as u64, total);
+                (counter, dispersive)
+            })
+            .collect();
+        for (c, d) in &counter_sum {
+            rays.lock().expect("ray counter").add(c);
+            pstats.dispersive += d;
+        }
+        vol_r2 *= (iter as f64 + 1.0 + ALPHA) / (iter as f64 + 2.0);
+        stats.spp_done = iter + 1;
+        if opts
+            .time_limit
+            .is_some_and(|limit| start.elapsed() >= limit)
+        {
+            break;
+        }
+    }
+    pstats.photons_emitted = emitted_total;
+
+    // The film: a camera path's throughput starts at its filter weight, so the photon
+    // estimates, like the camera paths' own light, are sums over samples of weighted
+    // values; the film divides them all by the summed weights.
+    let mut film = Film::new(w, h);
+    let exposure = scene.settings.exposure as f64;
+    for (f, st) in film.pixels.iter_mut().zip(&pixels) {
+        if st.iterations == 0 || st.weight <= 0.0 {
+            continue;
+        }
+        let surface = if settings.progressive {
+            // pbrt-v4's tau / (N_p pi r^2) is the average over iterations.
+            let k = st.iterations as f64
+                / (emitted_total as f64 * std::f64::consts::PI * st.radius * st.radius);
+            st.tau.map(|t| t * k)
+        } else {
+            st.tau
+        };
+        for c in 0..3 {
+            f.rgb_sum[c] = st.ld[c] + (surface[c] + st.vol[c]) * exposure;
+        }
+        f.weight_sum = st.weight;
+        f.samples = st.iterations;
+        stats.non_finite += st.dropped;
+    }
+    stats.samples = film.samples_taken();
+    stats.rays = rays.into_inner().expect("ray counter").total();
+    stats.seconds = start.elapsed().as_secs_f64();
+    Ok((film, stats, pstats))
+}
+
+/// One pixel's gathered photons (linear sRGB, not yet divided by photon counts or
+/// kernel areas).
+struct Gathered {
+    /// Surface flux and photons found.
+    phi: [f64; 3],
+    m: u64,
+    vol: [f64; 3],
+}
+
+impl Gathered {
+    fn finite(&self) -> bool {
+        self.phi.iter().chain(&self.vol).all(|v| v.is_finite())
+    }
+}
+
+/// Gathers the surface photons within `radius` of the path's visible point and the
+/// volume photons within `vol_radius` of its stretches of medium.
+fn gather(
+    scene: &Scene,
+    path: &CameraPath,
+    smap: &PhotonTree,
+    vmap: &PhotonTree,
+    radius: f64,
+    vol_radius: f64,
+) -> Gathered {
+    let mut g = Gathered {
+        phi: [0.0; 3],
+        m: 0,
+        vol: [0.0; 3],
+    };
+    if let Some(vp) = &path.vp {
+        let material = &scene.materials[vp.material as usize];
+        let resolved = material.resolve(&vp.ctx);
+        smap.for_each_in_ball(vp.p, radius as f32, |ph: &Photon| {
+            if ph.depth == 0 || ph.depth > vp.budget {
+                return;
+            }
+            let wl = single(ph.lambda);
+            let Some(bxdf) = resolved.bxdf(&vp.ctx, &wl) else {
+                return;
+            };
+            let bsdf = Bsdf::new(vp.ns, vp.dpdu, &bxdf);
+            let f = bsdf.f(vp.wo, -ph.d, TransportMode::Radiance)[0];
+            let v = (f * vp.weight.at(ph.lambda) * ph.power) as f64;
+            g.m += 1;
+            if v != 0.0 {
+                let rgb = wavelength_to_linear_srgb(ph.lambda);
+                for c in 0..3 {
+                    g.phi[c] += v * rgb[c] as f64;
+                }
+            }
+        });
+    }
+    for seg in &path.segments {
+        let Some(m) = scene.medium(seg.medium) else {
+            continue;
+        };
+        let wo = -seg.d;
+        vmap.for_each_near_segment(seg.o, seg.d, seg.len, vol_radius as f32, |ph, t| {
+            if ph.depth > seg.budget {
+                return;
+            }
+            let wl = single(ph.lambda);
+            let mp = m.properties(ph.p, &wl);
+            let Some(sigma_t) = m.uniform_extinction(&wl) else {
+                return;
+            };
+            let tr = crate::medium::transmittance(sigma_t, t)[0];
+            let v = (seg.weight.at(ph.lambda) * tr * mp.phase.p(wo, -ph.d) * ph.power) as f64;
+            if v != 0.0 {
+                let rgb = wavelength_to_linear_srgb(ph.lambda);
+                for c in 0..3 {
+                    g.vol[c] += v * rgb[c] as f64;
+                }
+            }
+        });
+    }
+    g
+}
+
+/// Traces `count` photons of iteration `iter` in parallel chunks, each photon's
+/// random numbers from (seed, iteration, index) alone: the surface and volume photons,
+/// in photon order whatever the thread count.
+fn photon_pass(
+    scene: &Scene,
+    sources: &PhotonSources,
+    seed: u64,
+    iter: u32,
+    count: u64,
+    cancel: &AtomicBool,
+    progress: &(dyn Fn(u64) + Sync),
+) -> (Vec<Photon>, Vec<Photon>) {
+    let max_depth = scene.settings.max_depth;
+    let chunks: Vec<(Vec<Photon>, Vec<Photon>)> = (0..count.div_ceil(PHOTON_CHUNK))
+        .into_par_iter()
+        .map(|c| {
+            let mut surface = Vec::new();
+            let mut volume = Vec::new();
+            if cancel.load(Ordering::Relaxed) {
+                return (surface, volume);
+            }
+            let (lo, hi) = (c * PHOTON_CHUNK, ((c + 1) * PHOTON_CHUNK).min(count));
+            for i in lo..hi {
+                let mut rng = SplitMix64::new(hash(&[seed, iter as u64, i]));
+                let Some(e) = sources.emit(scene, &mut rng) else {
+                    continue;
+                };
+                trace(scene, &e, &mut rng, max_depth, false, |store, ph| match store {
+                    Store::Surface => surface.push(ph),
+                    Store::Volume => volume.push(ph),
+                });
+            }
+            progress(hi - lo);
+            (surface, volume)
+        })
+        .collect();
+    let (ns, nv) = chunks
+        .iter()
+        .fold((0, 0), |(a, b), (s, v)| (a + s.len(), b + v.len()));
+    let mut surface = Vec::with_capacity(ns);
+    let mut volume = Vec::with_capacity(nv);
+    for (s, v) in chunks {
+        surface.extend(s);
+        volume.extend(v);
+    }
+    (surface, volume)
+}

@@ -1,0 +1,328 @@
+//! Photon emission and the photon walk, at one wavelength per photon.
+//!
+//! A photon starts at a light chosen by power (`Scene::light_sampler`), with a
+//! wavelength drawn from that light's spectral power (`EmissionWavelengths`) and a ray
+//! from `Light::sample_le` (point, spot, distant, area and infinite lights); emissive
+//! media emit from a point drawn from their volume-light distribution in a uniform
+//! direction. Its power is the light's emitted radiance times the cosine, divided by
+//! every density: light choice, position, direction and wavelength. In media it moves
+//! by delta tracking against the majorant (`medium::sample_t_maj`), which at a single
+//! wavelength is analog: absorbed, scattered or passed through with the probabilities
+//! sigma_a, sigma_s and sigma_n over sigma_maj, its power unchanged. At surfaces it
+//! follows the BSDF (importance transport) at its wavelength, and Russian roulette on
+//! the ratio of its power after and before each bounce keeps photons' powers even
+//! (pbrt-v4's SPPM photon pass).
+
+use super::Photon;
+use crate::geometry::ray::offset_ray_origin;
+use crate::geometry::Ray;
+use crate::light::{EmissionWavelengths, Light, VolumeLight};
+use crate::material::{Bsdf, Material, MaterialEvalContext, TransportMode};
+use crate::medium::{sample_t_maj, MediumId, MediumModel};
+use crate::sampling::rng::SplitMix64;
+use crate::sampling::warp::{sample_uniform_sphere, uniform_sphere_pdf};
+use crate::scene::Scene;
+use crate::shape::ShapeRef;
+use crate::spectrum::{SampledSpectrum, SampledWavelengths};
+use glam::{Vec2, Vec3};
+
+/// Surfaces that only bound media a photon crosses at most this many times in a row
+/// (a guard against a ray caught between coincident interfaces).
+const MAX_CROSSINGS: u32 = 256;
+
+/// Volume-light points estimated to tabulate an emissive medium's spectral power.
+const VOLUME_SPECTRUM_POINTS: usize = 4096;
+
+/// The photon sources of a scene: each light's wavelength distribution.
+#[derive(Clone, Debug)]
+pub struct PhotonSources {
+    wavelengths: Vec<EmissionWavelengths>,
+}
+
+/// A photon leaving its light.
+#[derive(Clone, Copy, Debug)]
+pub struct Emitted {
+    pub ray: Ray,
+    pub lambda: f32,
+    pub power: f32,
+    /// The medium the ray starts in.
+    pub medium: MediumId,
+}
+
+impl PhotonSources {
+    /// The sources of every light of `scene`, or the first light that cannot emit
+    /// photons (moving lights), as a message.
+    pub fn new(scene: &Scene) -> Result<Self, String> {
+        use rayon::prelude::*;
+        if let Some(l) = scene
+            .lights
+            .iter()
+            .find(|l| !(l.can_sample_le() || matches!(l, Light::Volume(_))))
+        {
+            return Err(format!(
+                "photons are emitted by point, spot, distant, area, infinite and volume lights (the scene has {})",
+                l.kind_name()
+            ));
+        }
+        let wavelengths = scene
+            .lights
+            .par_iter()
+            .map(|l| match l {
+                Light::Volume(vl) => volume_wavelengths(scene, vl),
+                _ => EmissionWavelengths::of_light(l),
+            })
+            .collect();
+        Ok(Self { wavelengths })
+    }
+
+    /// The wavelength distribution of light `i`.
+    pub fn wavelengths(&self, i: usize) -> &EmissionWavelengths {
+        &self.wavelengths[i]
+    }
+
+    /// A photon from the random numbers of `rng`, at a time within the shutter; None
+    /// where the sampled light emits nothing (a photon path that counts as traced).
+    pub fn emit(&self, scene: &Scene, rng: &mut SplitMix64) -> Option<Emitted> {
+        let u_light = rng.uniform();
+        let (u_lambda, u_time) = rng.uniform2();
+        let u_pos = Vec2::from(rng.uniform2());
+        let u_dir = Vec2::from(rng.uniform2());
+        let (li, pmf) = scene.light_sampler.sample(u_light)?;
+        let light = &scene.lights[li];
+        let (lambda, pdf_lambda) = self.wavelengths[li].sample(u_lambda);
+        if pdf_lambda <= 0.0 {
+            return None;
+        }
+        let wl = single(lambda);
+        let camera = &scene.camera;
+        let time = camera.shutter_open + u_time * (camera.shutter_close - camera.shutter_open);
+        let (ray, power, medium) = match light {
+            Light::Volume(vl) => {
+                let s = vl.sample_point([u_pos.x, u_pos.y, u_dir.x])?;
+                let m = scene.medium(vl.medium)?;
+                let mp = m.properties(s.p, &wl);
+                let le = mp.sigma_a[0] * mp.le[0];
+                let d = sample_uniform_sphere(Vec2::new(u_dir.y, rng.uniform()));
+                let ray = Ray { o: s.p, d, time };
+                (ray, le / (s.pdf * uniform_sphere_pdf()), vl.medium)
+            }
+            _ => {
+                let les = light.sample_le(&scene.shapes, u_pos, u_dir, &wl, time)?;
+                let medium = match light {
+                    Light::DiffuseArea(al) => {
+                        let media = match al.shape {
+                            ShapeRef::Triangle { mesh, .. } => scene.mesh_info[mesh as usize].media,
+                            ShapeRef::Analytic(i) => scene.analytic_info[i as usize].media,
+                        };
+                        media.medium_towards(les.n, les.ray.d, MediumId::VACUUM)
+                    }
+                    _ => scene.light_media.get(li).copied().unwrap_or_default(),
+                };
+                (les.ray, les.beta()[0], medium)
+            }
+        };
+        let power = power / (pmf * pdf_lambda);
+        (power > 0.0 && power.is_finite()).then_some(Emitted {
+            ray,
+            lambda,
+            power,
+            medium,
+        })
+    }
+}
+
+/// The four lanes of a path at one wavelength (density 1: photons divide by their
+/// wavelength density themselves). Lane 0 is the photon's.
+#[inline]
+pub fn single(lambda: f32) -> SampledWavelengths {
+    SampledWavelengths::from_parts([lambda; 4], [1.0; 4])
+}
+
+/// An emissive medium's spectral power, estimated from points of its volume-light
+/// distribution (any positive estimate serves: it only shapes the wavelength density).
+fn volume_wavelengths(scene: &Scene, vl: &VolumeLight) -> EmissionWavelengths {
+    let mut rng = SplitMix64::new(0x5eed_0f_11fe);
+    let points: Vec<(Vec3, f32)> = (0..VOLUME_SPECTRUM_POINTS)
+        .filter_map(|_| {
+            let (a, b) = rng.uniform2();
+            let s = vl.sample_point([a, b, rng.uniform()])?;
+            Some((s.p, s.pdf))
+        })
+        .collect();
+    let Some(m) = scene.medium(vl.medium) else {
+        return EmissionWavelengths::from_power(|_| SampledSpectrum::ONE);
+    };
+    EmissionWavelengths::from_power(|lambda| {
+        let mut sum = SampledSpectrum::ZERO;
+        for &(p, pdf) in &points {
+            let mp = m.properties(p, lambda);
+            sum += (mp.sigma_a * mp.le) / pdf;
+        }
+        sum
+    })
+}
+
+/// Where a photon was stored.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Store {
+    Surface,
+    Volume,
+}
+
+/// Traces photon `e` through `scene` for at most `max_depth` scattering events, passing
+/// every photon worth storing to `sink`: at non-specular surfaces (where `surface_direct`
+/// or the photon has scattered before) and at scattering events in media. Photons that
+/// have scattered `max_depth` - 1 times are stored but not scattered again (no gather
+/// point could use them after that).
+pub fn trace(
+    scene: &Scene,
+    e: &Emitted,
+    rng: &mut SplitMix64,
+    max_depth: u32,
+    surface_direct: bool,
+    mut sink: impl FnMut(Store, Photon),
+) {
+    let wl = single(e.lambda);
+    let mut lambda = wl;
+    let mut ray = e.ray;
+    let mut power = e.power;
+    let mut medium = e.medium;
+    let mut depth = 0u32;
+    let mut crossings = 0u32;
+    let mut slot = None;
+    while depth < max_depth {
+        let current = crate::integrator::volpath::medium_at(scene, medium, &wl, &mut slot);
+        let walk = current.map(|m| {
+            let u = rng.uniform();
+            (m, u, m.first_collision(u, &wl))
+        });
+        let bound = walk.as_ref().map_or(f32::INFINITY, |w| w.2);
+        let hit = scene.intersect_deferred(&ray, bound);
+        if let Some((m, u, _)) = walk {
+            let t_max = hit.as_ref().map_or(f32::INFINITY, |h| h.hit.t);
+            let mut event = None;
+            let mut walk_rng = SplitMix64::new(rng.next_u64());
+            sample_t_maj(m, ray.o, ray.d, t_max, u, &mut walk_rng, &wl, |c, r| {
+                let mp = &c.props;
+                let sigma_maj = c.sigma_maj[0];
+                let p_absorb = mp.sigma_a[0] / sigma_maj;
+                let p_scatter = mp.sigma_s[0] / sigma_maj;
+                let um = r.uniform();
+                if um < p_absorb {
+                    event = Some(None);
+                    false
+                } else if um < p_absorb + p_scatter {
+                    event = Some(Some((c.p, mp.phase)));
+                    false
+                } else {
+                    true
+                }
+            });
+            match event {
+                Some(None) => return,
+                Some(Some((p, phase))) => {
+                    sink(
+                        Store::Volume,
+                        Photon {
+                            p,
+                            d: ray.d,
+                            lambda: e.lambda,
+                            power,
+                            depth,
+                        },
+                    );
+                    depth += 1;
+                    if depth + 1 > max_depth {
+                        return;
+                    }
+                    let ps = phase.sample_p(-ray.d, Vec2::from(rng.uniform2()));
+                    if ps.pdf <= 0.0 {
+                        return;
+                    }
+                    power *= ps.p / ps.pdf;
+                    ray = Ray {
+                        o: p,
+                        d: ps.wi,
+                        time: ray.time,
+                    };
+                    crossings = 0;
+                    continue;
+                }
+                None => {
+                    // A homogeneous medium's walk ends at its bound; a surface may lie
+                    // beyond it after a (round-off) null collision.
+                    if hit.is_none() && bound.is_finite() {
+                        ray.o += ray.d * bound;
+                        continue;
+                    }
+                }
+            }
+        }
+        let Some(h) = hit else {
+            return;
+        };
+        let si = &scene.interaction_at(&ray, &h);
+        let ctx = MaterialEvalContext::new(si.hit.p, si.hit.n, si.hit.uv, si.wo);
+        let material = scene.materials[si.material as usize].resolve(&ctx);
+        let bxdf = if matches!(material, Material::Interface) {
+            None
+        } else {
+            material.bxdf_for_path(&ctx, &mut lambda)
+        };
+        let Some(bxdf) = &bxdf else {
+            crossings += 1;
+            if crossings > MAX_CROSSINGS {
+                return;
+            }
+            medium = si.media.medium_towards(si.hit.n, ray.d, medium);
+            ray = Ray {
+                o: offset_ray_origin(si.hit.p, si.hit.n, ray.d),
+                d: ray.d,
+                time: ray.time,
+            };
+            continue;
+        };
+        crossings = 0;
+        let (ns, dpdu) = material.shading_frame(&si.hit, || scene.differentials(si, ray.time));
+        let bsdf = Bsdf::new(ns, dpdu, bxdf);
+        if bsdf.flags().is_non_specular() && (depth > 0 || surface_direct) {
+            sink(
+                Store::Surface,
+                Photon {
+                    p: si.hit.p,
+                    d: ray.d,
+                    lambda: e.lambda,
+                    power,
+                    depth,
+                },
+            );
+        }
+        depth += 1;
+        if depth + 1 > max_depth {
+            return;
+        }
+        let wo = bsdf.render_to_local(si.wo);
+        let uc = rng.uniform();
+        let u = Vec2::from(rng.uniform2());
+        let Some((bs, cos)) = bsdf.sample_f_with_local_wo(wo, uc, u, TransportMode::Importance)
+        else {
+            return;
+        };
+        let next = power * bs.f[0] * cos / bs.pdf;
+        // Roulette on how much the bounce kept, so surviving photons keep their power.
+        let q = (1.0 - next / power).max(0.0);
+        if rng.uniform() < q {
+            return;
+        }
+        power = next / (1.0 - q);
+        if !(power > 0.0 && power.is_finite()) {
+            return;
+        }
+        medium = si.media.medium_towards(si.hit.n, bs.wi, medium);
+        ray = Ray {
+            o: offset_ray_origin(si.hit.p, si.hit.n, bs.wi),
+            d: bs.wi,
+            time: ray.time,
+        };
+    }
+}

@@ -1,0 +1,293 @@
+//! The photons' spatial index: a balanced binary tree of bounding boxes over points,
+//! built by median splits on the longest axis (the photon kd-tree's split rule, Jensen
+//! 2001, kept as boxes so that one tree answers both queries the photon estimates ask):
+//!
+//! - a ball (`for_each_in_ball`): the photons within a radius of a surface gather point;
+//! - a capsule (`for_each_near_segment`): the photons within a radius of a camera ray's
+//!   stretch of medium, each with its distance along the ray (the beam radiance
+//!   estimate's query).
+//!
+//! The tree is implicit: node `k` has children `2k + 1` and `2k + 2`, every leaf is at
+//! the same level, and a node's photons are the range its parent's range splits into
+//! halves, so nodes store only their boxes. Leaves hold at most `LEAF` photons. The
+//! build partitions the two halves of each node in parallel (rayon); it is
+//! deterministic, so the photons' order, and every sum over them, is the same for any
+//! thread count.
+
+use super::Photon;
+use glam::Vec3;
+
+/// Most photons in a leaf.
+const LEAF: usize = 8;
+
+/// Ranges below this many photons are partitioned on one thread.
+const PARALLEL_MIN: usize = 1 << 14;
+
+/// A photon tree (see the module documentation).
+#[derive(Clone, Debug, Default)]
+pub struct PhotonTree {
+    photons: Vec<Photon>,
+    /// Per node, the box of its photons (empty boxes have min > max).
+    bounds: Vec<[Vec3; 2]>,
+    /// The leaves' level (0 for a single leaf).
+    levels: u32,
+}
+
+impl PhotonTree {
+    /// The tree over `photons`.
+    pub fn build(mut photons: Vec<Photon>) -> Self {
+        let n = photons.len();
+        let mut levels = 0u32;
+        while n.div_ceil(1 << levels) > LEAF {
+            levels += 1;
+        }
+        partition(&mut photons, levels);
+        let nodes = (1usize << (levels + 1)) - 1;
+        let empty = [Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)];
+        let mut bounds = vec![empty; nodes];
+        // Leaves from their ranges, then the inner nodes bottom-up.
+        let first_leaf = (1usize << levels) - 1;
+        let mut ranges = vec![(0usize, n)];
+        for _ in 0..levels {
+            ranges = ranges
+                .iter()
+                .flat_map(|&(lo, hi)| {
+                    let mid = lo + (hi - lo) / 2;
+                    [(lo, mid), (mid, hi)]
+                })
+                .collect();
+        }
+        for (k, &(lo, hi)) in ranges.iter().enumerate() {
+            let b = &mut bounds[first_leaf + k];
+            for ph in &photons[lo..hi] {
+                b[0] = b[0].min(ph.p);
+                b[1] = b[1].max(ph.p);
+            }
+        }
+        for k in (0..first_leaf).rev() {
+            let (l, r) = (bounds[2 * k + 1], bounds[2 * k + 2]);
+            bounds[k] = [l[0].min(r[0]), l[1].max(r[1])];
+        }
+        Self {
+            photons,
+            bounds,
+            levels,
+        }
+    }
+
+    pub fn len(&self) -> usize {
+        self.photons.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.photons.is_empty()
+    }
+
+    /// Bytes held (photons and boxes).
+    pub fn memory(&self) -> usize {
+        self.photons.capacity() * std::mem::size_of::<Photon>()
+            + self.bounds.capacity() * std::mem::size_of::<[Vec3; 2]>()
+    }
+
+    /// Calls `f` with every photon within distance `r` of `p`.
+    #[inline]
+    pub fn for_each_in_ball(&self, p: Vec3, r: f32, mut f: impl FnMut(&Photon)) {
+        let r2 = r * r;
+        self.walk(
+            |b| {
+                let d = (b[0] - p).max(p - b[1]).max(Vec3::ZERO);
+                d.length_squared() <= r2
+            },
+            |ph| {
+                if (ph.p - p).length_squared() <= r2 {
+                    f(ph);
+                }
+            },
+        );
+    }
+
+    /// Calls `f(photon, t)` with every photon within distance `r` of the segment
+    /// `o + t d`, t in [0, t_max] (`d` a unit vector), whose projection onto the line
+    /// falls inside the segment; `t` is that projection's distance.
+    #[inline]
+    pub fn for_each_near_segment(
+        &self,
+        o: Vec3,
+        d: Vec3,
+        t_max: f32,
+        r: f32,
+        mut f: impl FnMut(&Photon, f32),
+    ) {
+        let inv = d.recip();
+        let r2 = r * r;
+        self.walk(
+            |b| {
+                // The segment against the box grown by r (slab test).
+                let t0 = (b[0] - Vec3::splat(r) - o) * inv;
+                let t1 = (b[1] + Vec3::splat(r) - o) * inv;
+                let near = t0.min(t1).max_element().max(0.0);
+                let far = t0.max(t1).min_element().min(t_max);
+                near <= far
+            },
+            |ph| {
+                let v = ph.p - o;
+                let t = v.dot(d);
+                if (0.0..=t_max).contains(&t) && (v - d * t).length_squared() <= r2 {
+                    f(ph, t);
+                }
+            },
+        );
+    }
+
+    /// Depth-first over the nodes whose box passes `enter`, calling `leaf` on their
+    /// photons.
+    #[inline]
+    fn walk(&self, enter: impl Fn(&[Vec3; 2]) -> bool, mut leaf: impl FnMut(&Photon)) {
+        if self.photons.is_empty() {
+            return;
+        }
+        let mut stack = [(0usize, 0usize, 0usize, 0u32); 64];
+        stack[0] = (0, 0, self.photons.len(), 0);
+        let mut top = 1;
+        while top > 0 {
+            top -= 1;
+            let (k, lo, hi, level) = stack[top];
+            if lo == hi || !enter(&self.bounds[k]) {
+                continue;
+            }
+            if level == self.levels {
+                for ph in &self.photons[lo..hi] {
+                    leaf(ph);
+                }
+                continue;
+            }
+            let mid = lo + (hi - lo) / 2;
+            stack[top] = (2 * k + 2, mid, hi, level + 1);
+            stack[top + 1] = (2 * k + 1, lo, mid, level + 1);
+            top += 2;
+        }
+    }
+}
+
+/// Orders `photons` so that each node's range holds the photons below the median of its
+/// longest axis in its first half, down `levels` levels.
+fn partition(photons: &mut [Photon], levels: u32) {
+    if levels == 0 || photons.len() <= 1 {
+        return;
+    }
+    let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+    for ph in photons.iter() {
+        lo = lo.min(ph.p);
+        hi = hi.max(ph.p);
+    }
+    let e = hi - lo;
+    let axis = if e.x >= e.y && e.x >= e.z {
+        0
+    } else if e.y >= e.z {
+        1
+    } else {
+        2
+    };
+    let mid = photons.len() / 2;
+    photons.select_nth_unstable_by(mid, |a, b| a.p[axis].total_cmp(&b.p[axis]));
+    let (left, right) = photons.split_at_mut(mid);
+    if left.len() + right.len() >= PARALLEL_MIN {
+        rayon::join(
+            || partition(left, levels - 1),
+            || partition(right, levels - 1),
+        );
+    } else {
+        partition(left, levels - 1);
+        partition(right, levels - 1);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sampling::rng::SplitMix64;
+
+    fn photons(n: usize, seed: u64) -> Vec<Photon> {
+        let mut rng = SplitMix64::new(seed);
+        (0..n)
+            .map(|i| {
+                let (a, b) = rng.uniform2();
+                // A flattened cloud with a dense cluster, so the splits are uneven.
+                let c = rng.uniform();
+                let p = if i % 5 == 0 {
+                    Vec3::new(0.3 + 0.01 * a, 0.2 + 0.01 * b, 0.5 * c)
+                } else {
+                    Vec3::new(4.0 * a - 2.0, b, 0.1 * c)
+                };
+                Photon {
+                    p,
+                    d: Vec3::Z,
+                    lambda: 500.0,
+                    power: i as f32,
+                    depth: 0,
+                }
+            })
+            .collect()
+    }
+
+    /// Both queries return exactly the photons a brute-force scan does, for trees from
+    /// empty to many levels.
+    #[test]
+    fn queries_match_brute_force() {
+        let mut rng = SplitMix64::new(99);
+        for n in [0, 1, 7, 8, 9, 100, 5000] {
+            let all = photons(n, n as u64 + 1);
+            let tree = PhotonTree::build(all.clone());
+            assert_eq!(tree.len(), n);
+            for _ in 0..50 {
+                let (a, b) = rng.uniform2();
+                let p = Vec3::new(4.0 * a - 2.0, b, 0.2 * rng.uniform());
+                let r = 0.02 + 0.5 * rng.uniform();
+                let mut got = Vec::new();
+                tree.for_each_in_ball(p, r, |ph| got.push(ph.power as usize));
+                got.sort_unstable();
+                let mut want: Vec<usize> = all
+                    .iter()
+                    .filter(|ph| (ph.p - p).length_squared() <= r * r)
+                    .map(|ph| ph.power as usize)
+                    .collect();
+                want.sort_unstable();
+                assert_eq!(got, want);
+
+                let d = Vec3::new(rng.uniform() - 0.5, rng.uniform() - 0.5, rng.uniform() - 0.5)
+                    .normalize();
+                let t_max = 3.0 * rng.uniform();
+                let mut got = Vec::new();
+                tree.for_each_near_segment(p, d, t_max, r, |ph, t| {
+                    assert!((t - (ph.p - p).dot(d)).abs() < 1e-6);
+                    got.push(ph.power as usize)
+                });
+                got.sort_unstable();
+                let mut want: Vec<usize> = all
+                    .iter()
+                    .filter(|ph| {
+                        let v = ph.p - p;
+                        let t = v.dot(d);
+                        (0.0..=t_max).contains(&t) && (v - d * t).length_squared() <= r * r
+                    })
+                    .map(|ph| ph.power as usize)
+                    .collect();
+                want.sort_unstable();
+                assert_eq!(got, want);
+            }
+        }
+    }
+
+    /// The build is deterministic (the parallel partition gives the sequential order).
+    #[test]
+    fn build_is_deterministic() {
+        let all = photons(100_000, 5);
+        let a = PhotonTree::build(all.clone());
+        let b = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap()
+            .install(|| PhotonTree::build(all));
+        assert!(a.photons == b.photons);
+    }
+}

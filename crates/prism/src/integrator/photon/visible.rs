@@ -1,0 +1,549 @@
+//! The camera pass of photon mapping: a camera path follows specular and glossy
+//! bounces (pbrt-v4's SPPM camera pass) to its first diffuse vertex, the visible point
+//! where surface photons are gathered, and records every stretch of medium it crosses,
+//! where volume photons are gathered. What the path meets itself is added at once
+//! (`CameraPath::ld`): emission seen along the way, and direct light at each
+//! non-specular vertex by next-event estimation, MIS-weighted against one BSDF sample
+//! whose emission the path also counts.
+//!
+//! Photons carry one wavelength each, unrelated to the camera path's four; a gather
+//! point therefore keeps what it needs at any wavelength: the material, frame and
+//! context to build its BSDF at the photon's wavelength, and the camera path's
+//! throughput to it as a function of wavelength (`ChainWeight`). That throughput is a
+//! constant when the path's four lanes agree (a diffuse surface seen directly, clear
+//! glass, grey fog); otherwise (a coloured metal, chromatic fog) its vertices are
+//! evaluated again at `WEIGHT_BINS` wavelengths, with the same random numbers, and
+//! interpolated linearly between them. A camera path that a dispersive interface has
+//! narrowed to its hero wavelength has no throughput at other wavelengths and makes no
+//! gather point (counted in `CameraPath::dispersive`): light reaching it through such
+//! an interface is what only photons of that exact wavelength could bring.
+
+use crate::geometry::ray::offset_ray_origin;
+use crate::geometry::Ray;
+use crate::integrator::volpath::{medium_at, sample_ld, Scatter};
+use crate::integrator::RayCounter;
+use crate::material::{Bsdf, Material, MaterialEvalContext, TransportMode};
+use crate::medium::{MediumId, MediumModel};
+use crate::render::{camera_ray, film_position};
+use crate::film::FilterSampler;
+use crate::sampling::Sampler;
+use crate::scene::{Scene, SurfaceInteraction};
+use crate::spectrum::sampled::{LAMBDA_MAX, LAMBDA_MIN};
+use crate::spectrum::{SampledSpectrum, SampledWavelengths};
+use glam::{Vec2, Vec3};
+
+/// Wavelengths a chromatic throughput is tabulated at (every 10 nm from 360 to 830).
+pub const WEIGHT_BINS: usize = 48;
+
+/// Interfaces a camera path crosses at most in a row.
+const MAX_CROSSINGS: u32 = 256;
+
+/// A camera path's throughput as a function of wavelength.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ChainWeight {
+    Flat(f32),
+    Binned(Box<[f32; WEIGHT_BINS]>),
+}
+
+impl ChainWeight {
+    /// The throughput at `lambda` (nm).
+    #[inline]
+    pub fn at(&self, lambda: f32) -> f32 {
+        match self {
+            ChainWeight::Flat(w) => *w,
+            ChainWeight::Binned(b) => {
+                let x = ((lambda - LAMBDA_MIN) / bin_width()).clamp(0.0, (WEIGHT_BINS - 1) as f32);
+                let k = (x as usize).min(WEIGHT_BINS - 2);
+                let f = x - k as f32;
+                b[k] + (b[k + 1] - b[k]) * f
+            }
+        }
+    }
+}
+
+#[inline]
+fn bin_width() -> f32 {
+    (LAMBDA_MAX - LAMBDA_MIN) / (WEIGHT_BINS - 1) as f32
+}
+
+/// A diffuse surface point where photons are gathered.
+#[derive(Clone, Debug)]
+pub struct VisiblePoint {
+    pub p: Vec3,
+    /// Towards the camera path's previous vertex.
+    pub wo: Vec3,
+    pub ns: Vec3,
+    pub dpdu: Vec3,
+    pub material: u32,
+    pub ctx: MaterialEvalContext,
+    pub weight: ChainWeight,
+    /// Most scattering events a photon may have had before it (D - s).
+    pub budget: u32,
+}
+
+/// A stretch of medium along a camera path, where volume photons are gathered.
+#[derive(Clone, Debug)]
+pub struct CameraSegment {
+    pub o: Vec3,
+    pub d: Vec3,
+    pub len: f32,
+    pub medium: MediumId,
+    /// The camera path's throughput to `o`.
+    pub weight: ChainWeight,
+    /// Most scattering events a photon may have had before it (D - 1 - s).
+    pub budget: u32,
+}
+
+/// What one camera path found.
+#[derive(Clone, Debug, Default)]
+pub struct CameraPath {
+    /// Light the path counts itself, linear sRGB times the filter weight.
+    pub ld: [f32; 3],
+    /// Whether `ld` is finite (a sample that is not is dropped whole).
+    pub finite: bool,
+    pub vp: Option<VisiblePoint>,
+    pub segments: Vec<CameraSegment>,
+    /// The film filter's weight of the sample.
+    pub filter_weight: f32,
+    /// A dispersive interface kept it from making a gather point.
+    pub dispersive: bool,
+}
+
+/// One step of the camera path, kept to evaluate its throughput at other wavelengths.
+#[derive(Clone, Copy, Debug)]
+enum Step {
+    Surface {
+        si: SurfaceInteraction,
+        ns: Vec3,
+        dpdu: Vec3,
+        uc: f32,
+        u: Vec2,
+        wi: Vec3,
+        pdf: f32,
+    },
+    Medium {
+        medium: MediumId,
+        len: f32,
+    },
+}
+
+/// Traces the camera path of sample `index` of pixel `(x, y)` (full-image
+/// coordinates).
+pub fn camera_path(
+    scene: &Scene,
+    filter: &FilterSampler,
+    (x, y): (u32, u32),
+    index: u32,
+    sampler: &mut Sampler,
+    rays: &mut RayCounter,
+) -> CameraPath {
+    let mut out = CameraPath {
+        finite: true,
+        ..Default::default()
+    };
+    let (p_film, filter_weight) = film_position(filter, (x, y), index, sampler);
+    out.filter_weight = filter_weight;
+    let (cray, mut lambda) = camera_ray(scene, p_film, sampler);
+    let Some(c) = cray else {
+        return out;
+    };
+    let max_depth = scene.settings.max_depth;
+    let start_weight = c.weight * filter_weight;
+    let mut beta = SampledSpectrum::splat(start_weight);
+    let mut ld = SampledSpectrum::ZERO;
+    let mut ray = c.ray;
+    let mut medium = scene.camera_medium;
+    let mut s = 0u32;
+    let mut prev_specular = true;
+    let mut prev_pdf = 1.0f32;
+    let mut prev = (ray.o, Vec3::ZERO);
+    let mut steps: Vec<Step> = Vec::new();
+    let mut crossings = 0u32;
+    let mut slot = None;
+    // Transmittance since the last scattering vertex, for the MIS weight of emission
+    // the path finds (its light-sampling partner took it along the shadow ray).
+    let mut tr_since = SampledSpectrum::ONE;
+    let weight_of = |beta: SampledSpectrum, steps: &[Step], lambda: &SampledWavelengths| {
+        if lambda.secondary_terminated() {
+            return None;
+        }
+        chain_weight(scene, start_weight, beta, steps, lambda)
+    };
+
+    loop {
+        rays.camera_or_bounce += 1;
+        let hit = scene.intersect(&ray, f32::INFINITY);
+        let t_hit = hit.as_ref().map_or(f32::INFINITY, |h| h.t);
+        if let Some(m) = medium_at(scene, medium, &lambda, &mut slot) {
+            // Camera paths do not scatter in media: the volume photons bring all the
+            // in-scattered light (the builder admits homogeneous media only).
+            let Some(sigma_t) = m.uniform_extinction(&lambda) else {
+                break;
+            };
+            if s < max_depth {
+                if let Some(weight) = weight_of(beta, &steps, &lambda) {
+                    out.segments.push(CameraSegment {
+                        o: ray.o,
+                        d: ray.d,
+                        len: t_hit,
+                        medium,
+                        weight,
+                        budget: max_depth - 1 - s,
+                    });
+                }
+            }
+            let tr = crate::medium::transmittance(sigma_t, t_hit);
+            if m.is_emissive() {
+                let mp = m.properties(ray.o, &lambda);
+                // The integral of T sigma_a Le over the stretch, in closed form.
+                let k = (SampledSpectrum::ONE - tr).safe_div(sigma_t);
+                let k = SampledSpectrum(glam::Vec4::select(
+                    sigma_t.0.cmpeq(glam::Vec4::ZERO),
+                    glam::Vec4::splat(t_hit),
+                    k.0,
+                ));
+                ld += beta * mp.sigma_a * mp.le * k;
+            }
+            beta *= tr;
+            tr_since *= tr;
+            steps.push(Step::Medium { medium, len: t_hit });
+            if beta.is_zero() || !beta.is_finite() {
+                break;
+            }
+        }
+        let Some(si) = &hit else {
+            ld += beta * escaped(scene, ray.d, &lambda, prev_specular, prev_pdf, tr_since);
+            break;
+        };
+        if let Some(li) = si.area_light {
+            let light = &scene.lights[li as usize];
+            let le = light.area_radiance(si.hit.p, || si.hit.uv, si.hit.n, si.wo, &lambda);
+            if !le.is_zero() {
+                let w = if prev_specular {
+                    1.0
+                } else {
+                    let p_l = scene.light_sampler.pmf(li as usize)
+                        * light.pdf_li(&scene.shapes, prev.0, prev.1, si.hit.p, si.hit.n, ray.time);
+                    bsdf_weight(prev_pdf, p_l, tr_since)
+                };
+                ld += beta * le * w;
+            }
+        }
+        let ctx = MaterialEvalContext::new(si.hit.p, si.hit.n, si.hit.uv, si.wo);
+        let material = scene.materials[si.material as usize].resolve(&ctx);
+        let mut bxdf = if matches!(material, Material::Interface) {
+            None
+        } else {
+            material.bxdf_for_path(&ctx, &mut lambda)
+        };
+        let Some(bxdf) = &mut bxdf else {
+            crossings += 1;
+            if crossings > MAX_CROSSINGS {
+                break;
+            }
+            medium = si.media.medium_towards(si.hit.n, ray.d, medium);
+            ray = Ray {
+                o: offset_ray_origin(si.hit.p, si.hit.n, ray.d),
+                d: ray.d,
+                time: ray.time,
+            };
+            continue;
+        };
+        crossings = 0;
+        if s >= max_depth {
+            break;
+        }
+        s += 1;
+        let (ns, dpdu) = material.shading_frame(&si.hit, || scene.differentials(si, ray.time));
+        let bsdf = Bsdf::new(ns, dpdu, bxdf);
+        let flags = bsdf.flags();
+        let wo = bsdf.render_to_local(si.wo);
+        let current = medium_at(scene, medium, &lambda, &mut slot).cloned();
+        if flags.is_non_specular() {
+            let scatter = Scatter::Surface {
+                si,
+                bsdf: &bsdf,
+                wo,
+                flags,
+            };
+            ld += sample_ld(
+                scene,
+                &scatter,
+                (medium, current.as_ref()),
+                ray.time,
+                beta,
+                SampledSpectrum::ONE,
+                true,
+                false,
+                &lambda,
+                sampler,
+                rays,
+            );
+        }
+        let uc = sampler.get_1d();
+        let u = sampler.get_2d();
+        let bs = bsdf.sample_f_with_local_wo(wo, uc, u, TransportMode::Radiance);
+        if flags.is_diffuse() {
+            // The gather point; the BSDF sample only finds emission for the MIS pair
+            // of the light sample above.
+            if let Some((bs, cos)) = &bs {
+                let beta_b = beta * bs.f * (*cos / bs.pdf);
+                let pdf_b = if bs.pdf_is_proportional {
+                    bsdf.pdf_with_local_wo(wo, bs.wi, TransportMode::Radiance)
+                } else {
+                    bs.pdf
+                };
+                let next = si.media.medium_towards(si.hit.n, bs.wi, medium);
+                let from = (si, bsdf.normal(), ray.time);
+                ld += beta_b * emission_along(scene, from, bs.wi, next, pdf_b, &lambda, rays);
+            }
+            if lambda.secondary_terminated() {
+                out.dispersive = true;
+            } else if s < max_depth {
+                if let Some(weight) = weight_of(beta, &steps, &lambda) {
+                    out.vp = Some(VisiblePoint {
+                        p: si.hit.p,
+                        wo: si.wo,
+                        ns,
+                        dpdu,
+                        material: si.material,
+                        ctx,
+                        weight,
+                        budget: max_depth - s,
+                    });
+                }
+            }
+            break;
+        }
+        let Some((bs, cos)) = bs else {
+            break;
+        };
+        beta *= bs.f * (cos / bs.pdf);
+        let pdf_b = if bs.pdf_is_proportional {
+            bsdf.pdf_with_local_wo(wo, bs.wi, TransportMode::Radiance)
+        } else {
+            bs.pdf
+        };
+        steps.push(Step::Surface {
+            si: *si,
+            ns,
+            dpdu,
+            uc,
+            u,
+            wi: bs.wi,
+            pdf: bs.pdf,
+        });
+        prev_specular = bs.is_specular();
+        prev_pdf = pdf_b;
+        tr_since = SampledSpectrum::ONE;
+        prev = (si.hit.p, bsdf.normal());
+        medium = si.media.medium_towards(si.hit.n, bs.wi, medium);
+        ray = Ray {
+            o: offset_ray_origin(si.hit.p, si.hit.n, bs.wi),
+            d: bs.wi,
+            time: ray.time,
+        };
+        if beta.is_zero() || !beta.is_finite() {
+            break;
+        }
+    }
+    out.finite = ld.is_finite();
+    let ld = if out.finite { ld } else { SampledSpectrum::ZERO };
+    out.ld = crate::film::clamped_rgb(
+        ld * scene.settings.exposure,
+        &lambda,
+        scene.settings.max_component,
+    );
+    out
+}
+
+/// The MIS weight of emission found by a BSDF sample of density `pdf_b`, across
+/// transmittance `tr`, against light sampling of density `p_l`: the complement of
+/// `volpath::sample_ld`'s light-sample weight p_l / avg(p_l + p_b T), so
+/// p_b avg(T) / avg(p_l + p_b T) (the balance heuristic in vacuum).
+#[inline]
+fn bsdf_weight(pdf_b: f32, p_l: f32, tr: SampledSpectrum) -> f32 {
+    let den = (SampledSpectrum::splat(p_l) + tr * pdf_b).average();
+    if den > 0.0 {
+        pdf_b * tr.average() / den
+    } else {
+        0.0
+    }
+}
+
+/// Radiance of the lights at infinity seen along an escaped ray, weighted against
+/// light sampling from the previous vertex unless that was specular.
+fn escaped(
+    scene: &Scene,
+    d: Vec3,
+    lambda: &SampledWavelengths,
+    specular: bool,
+    pdf_b: f32,
+    tr: SampledSpectrum,
+) -> SampledSpectrum {
+    let mut l = SampledSpectrum::ZERO;
+    for &i in &scene.infinite_lights {
+        let light = &scene.lights[i as usize];
+        let le = light.le(d, lambda);
+        if le.is_zero() {
+            continue;
+        }
+        let w = if specular {
+            1.0
+        } else {
+            let p_l = scene.light_sampler.pmf(i as usize) * light.pdf_li_infinite(d, true);
+            bsdf_weight(pdf_b, p_l, tr)
+        };
+        l += le * w;
+    }
+    l
+}
+
+/// Emission the BSDF sample `wi` from a gather point finds (through interfaces and
+/// homogeneous media, whose transmittance it takes), weighted as the complement of
+/// `volpath::sample_ld`'s light-sample weight: that one is p_l / avg(p_l + p_b T) per
+/// lane, so this is p_b avg(T) / avg(p_l + p_b T), and the two sum to one.
+fn emission_along(
+    scene: &Scene,
+    (from, n_ref, time): (&SurfaceInteraction, Vec3, f32),
+    wi: Vec3,
+    mut medium: MediumId,
+    pdf_b: f32,
+    lambda: &SampledWavelengths,
+    rays: &mut RayCounter,
+) -> SampledSpectrum {
+    let mut ray = Ray {
+        o: offset_ray_origin(from.hit.p, from.hit.n, wi),
+        d: wi,
+        time,
+    };
+    let mut tr = SampledSpectrum::ONE;
+    let mut slot = None;
+    for _ in 0..MAX_CROSSINGS {
+        rays.camera_or_bounce += 1;
+        let hit = scene.intersect(&ray, f32::INFINITY);
+        let t = hit.as_ref().map_or(f32::INFINITY, |h| h.t);
+        if let Some(m) = medium_at(scene, medium, lambda, &mut slot) {
+            let Some(sigma_t) = m.uniform_extinction(lambda) else {
+                return SampledSpectrum::ZERO;
+            };
+            tr *= crate::medium::transmittance(sigma_t, t);
+        }
+        let weight = |p_l: f32| bsdf_weight(pdf_b, p_l, tr);
+        let Some(si) = &hit else {
+            let mut l = SampledSpectrum::ZERO;
+            for &i in &scene.infinite_lights {
+                let light = &scene.lights[i as usize];
+                let le = light.le(wi, lambda);
+                if !le.is_zero() {
+                    let p_l = scene.light_sampler.pmf(i as usize) * light.pdf_li_infinite(wi, true);
+                    l += le * weight(p_l);
+                }
+            }
+            return l * tr;
+        };
+        let ctx = MaterialEvalContext::new(si.hit.p, si.hit.n, si.hit.uv, si.wo);
+        if matches!(
+            scene.materials[si.material as usize].resolve(&ctx),
+            Material::Interface
+        ) {
+            medium = si.media.medium_towards(si.hit.n, ray.d, medium);
+            ray.o = offset_ray_origin(si.hit.p, si.hit.n, ray.d);
+            continue;
+        }
+        let Some(li) = si.area_light else {
+            return SampledSpectrum::ZERO;
+        };
+        let light = &scene.lights[li as usize];
+        let le = light.area_radiance(si.hit.p, || si.hit.uv, si.hit.n, si.wo, lambda);
+        if le.is_zero() {
+            return SampledSpectrum::ZERO;
+        }
+        let p_l = scene.light_sampler.pmf(li as usize)
+            * light.pdf_li(&scene.shapes, from.hit.p, n_ref, si.hit.p, si.hit.n, time);
+        return le * tr * weight(p_l);
+    }
+    SampledSpectrum::ZERO
+}
+
+/// The camera path's throughput `beta` (at its wavelengths `lambda`) as a function of
+/// wavelength: flat when its lanes agree, else its `steps` evaluated again at
+/// `WEIGHT_BINS` wavelengths; None when a step does not repeat at some wavelength (a
+/// sampling decision that depended on the wavelength).
+fn chain_weight(
+    scene: &Scene,
+    start: f32,
+    beta: SampledSpectrum,
+    steps: &[Step],
+    lambda: &SampledWavelengths,
+) -> Option<ChainWeight> {
+    let (lo, hi) = (beta.min_component(), beta.max_component());
+    if hi - lo <= 1e-6 * hi.abs() {
+        return Some(ChainWeight::Flat(beta[0]));
+    }
+    let hero = lambda.lambda()[0];
+    let mut bins = Box::new([0.0f32; WEIGHT_BINS]);
+    for g in 0..WEIGHT_BINS.div_ceil(3) {
+        let l = |i: usize| LAMBDA_MIN + (3 * g + i).min(WEIGHT_BINS - 1) as f32 * bin_width();
+        // Lane 0 keeps the path's own wavelength, so every choice the BSDFs make by
+        // the first lane repeats.
+        let wl = SampledWavelengths::from_parts([hero, l(0), l(1), l(2)], [1.0; 4]);
+        let mut w = SampledSpectrum::splat(start);
+        let mut slot = None;
+        for step in steps {
+            match *step {
+                Step::Surface {
+                    si,
+                    ns,
+                    dpdu,
+                    uc,
+                    u,
+                    wi,
+                    pdf,
+                } => {
+                    let ctx = MaterialEvalContext::new(si.hit.p, si.hit.n, si.hit.uv, si.wo);
+                    let material = scene.materials[si.material as usize].resolve(&ctx);
+                    let bxdf = material.bxdf(&ctx, &wl)?;
+                    let bsdf = Bsdf::new(ns, dpdu, &bxdf);
+                    let wo = bsdf.render_to_local(si.wo);
+                    let (bs, cos) =
+                        bsdf.sample_f_with_local_wo(wo, uc, u, TransportMode::Radiance)?;
+                    if bs.wi.dot(wi) < 1.0 - 1e-5 || (bs.pdf - pdf).abs() > 1e-4 * pdf {
+                        return None;
+                    }
+                    w *= bs.f * (cos / bs.pdf);
+                }
+                Step::Medium { medium, len } => {
+                    let m = medium_at(scene, medium, &wl, &mut slot)?;
+                    w *= crate::medium::transmittance(m.uniform_extinction(&wl)?, len);
+                }
+            }
+        }
+        for i in 0..3 {
+            let k = 3 * g + i;
+            if k < WEIGHT_BINS {
+                bins[k] = w[i + 1];
+            }
+        }
+    }
+    Some(ChainWeight::Binned(bins))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn binned_weight_interpolates_linearly() {
+        let mut b = Box::new([0.0f32; WEIGHT_BINS]);
+        for (k, v) in b.iter_mut().enumerate() {
+            *v = k as f32;
+        }
+        let w = ChainWeight::Binned(b);
+        assert_eq!(w.at(LAMBDA_MIN), 0.0);
+        assert_eq!(w.at(LAMBDA_MAX), (WEIGHT_BINS - 1) as f32);
+        let x = LAMBDA_MIN + 2.5 * bin_width();
+        assert!((w.at(x) - 2.5).abs() < 1e-4);
+        assert_eq!(ChainWeight::Flat(0.3).at(500.0), 0.3);
+    }
+}
