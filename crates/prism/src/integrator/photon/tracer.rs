@@ -114,7 +114,7 @@ impl PhotonSources {
                             ShapeRef::Triangle { mesh, .. } => scene.mesh_info[mesh as usize].media,
                             ShapeRef::Analytic(i) => scene.analytic_info[i as usize].media,
                         };
-                        media.medium_towards(les.n, les.ray.d, MediumId::VACUUM)
+                        media.medium_towards(les.n, les.ray.d, media.outside)
                     }
                     _ => scene.light_media.get(li).copied().unwrap_or_default(),
                 };
