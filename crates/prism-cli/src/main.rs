@@ -287,5 +287,22 @@ fn summary(w: u32, h: u32, s: &RenderStats) -> String {
     if s.non_finite > 0 {
         line.push_str(&format!("; {} non-finite samples dropped", s.non_finite));
     }
+    if let Some(p) = &s.photons {
+        line.push_str(&format!(
+            "\nphotons: {} emitted ({:.3} M/s over {:.2} s of photon passes), {} stored on surfaces, {} in media; maps up to {:.1} MiB",
+            p.photons_emitted,
+            p.photons_emitted as f64 / p.photon_seconds.max(1e-9) / 1e6,
+            p.photon_seconds,
+            p.surface_photons,
+            p.volume_photons,
+            p.map_bytes as f64 / (1024.0 * 1024.0),
+        ));
+        if p.dispersive > 0 {
+            line.push_str(&format!(
+                "; {} camera samples saw diffuse surfaces only through dispersive specular glass (no gather point)",
+                p.dispersive
+            ));
+        }
+    }
     line
 }

@@ -188,8 +188,10 @@ fn lightpath_needs_a_camera_and_lights_it_can_trace() {
     let body = "WorldBegin\nLightSource \"point\" \"point3 from\" [0 1 0]\n";
     let src = format!("Camera \"orthographic\"\nIntegrator \"lightpath\"\n{body}");
     assert_error_at(&src, "Integrator", &["lightpath", "perspective camera"]);
-    let src = "Integrator \"lightpath\"\nWorldBegin\nLightSource \"infinite\"\n";
-    assert_error_at(src, "Integrator", &["lightpath", "infinite light"]);
+    let src = "Integrator \"lightpath\"\nWorldBegin\nActiveTransform EndTime\nTranslate 1 0 0\nActiveTransform All\nLightSource \"point\"\n";
+    assert_error_at(src, "Integrator", &["lightpath", "moving light"]);
+    // Lights at infinity start light paths from the scene's disk.
+    load("Integrator \"lightpath\"\nWorldBegin\nLightSource \"infinite\"\n");
     let src = "MakeNamedMedium \"fog\" \"string type\" \"homogeneous\"\nMediumInterface \"fog\" \"\"\nIntegrator \"lightpath\"\nWorldBegin\nLightSource \"point\"\n";
     assert_error_at(src, "Integrator", &["lightpath", "media"]);
 }

@@ -3,9 +3,10 @@
 //! blackbody's follow Planck's law, an RGB emitter's follow its illuminant spectrum.
 //!
 //! The light's power is tabulated at every nm from 360 to 830 nm (`Light::phi`, or the
-//! power function a caller gives); each 1 nm bin takes the larger of its two ends,
-//! since prism's tabulated spectra are linear between whole nm and a bin is then empty
-//! only where the spectrum is zero on all of it. A floor of 1e-3 of the mean bin is
+//! power function a caller gives); each 1 nm bin takes the mean of its two ends, the
+//! exact integral over it of prism's tabulated spectra (linear between whole nm), so
+//! the samples follow the spectrum itself and a bin is empty only where the spectrum
+//! is zero on all of it. A floor of 1e-3 of the mean bin is
 //! added everywhere (a defensive mixture, Hesterberg 1995): no wavelength a light
 //! emits is left out, whatever the shape of its spectrum, and the photons' weights
 //! (power divided by this density) stay unbiased.
@@ -44,7 +45,7 @@ impl EmissionWavelengths {
                 *v = if p[i].is_finite() { p[i].max(0.0) } else { 0.0 };
             }
         }
-        let mut w: Vec<f32> = (0..BINS).map(|i| at[i].max(at[i + 1])).collect();
+        let mut w: Vec<f32> = (0..BINS).map(|i| 0.5 * (at[i] + at[i + 1])).collect();
         let mean = w.iter().map(|&v| v as f64).sum::<f64>() / BINS as f64;
         let floor = if mean > 0.0 { FLOOR * mean as f32 } else { 1.0 };
         for v in &mut w {
@@ -109,5 +110,47 @@ mod tests {
         // Two bins of the line against 470 bins of floor at 1e-3 of the mean: all but
         // about 0.1 % of the samples.
         assert!(on_line as f32 >= 0.995 * n as f32, "{on_line}");
+    }
+
+    /// Wavelengths drawn for a sodium lamp, prism's red+green metamer and a 3000 K
+    /// blackbody pass a chi-square test (1 nm cells, pooled below 5 expected) against
+    /// each spectrum's own integral over the cells (a 16-point midpoint rule), mixed
+    /// with the 1e-3 floor the sampler adds by design.
+    #[test]
+    fn wavelengths_follow_the_spectrum_chi_square() {
+        use crate::material::chi2::{chi2_p_value, chi2_statistic, sidak_threshold};
+        use crate::spectrum::named::named_spectrum;
+        let spectra = [
+            ("prism-lps", named_spectrum("prism-lps").unwrap()),
+            ("prism-red-green", named_spectrum("prism-red-green").unwrap()),
+            ("blackbody 3000 K", Spectrum::blackbody(3000.0)),
+        ];
+        let n = 200_000;
+        for (name, s) in spectra {
+            let w = EmissionWavelengths::of_light(&point(s.clone()));
+            let mut cells: Vec<f64> = (0..BINS)
+                .map(|i| {
+                    (0..16)
+                        .map(|k| s.eval(LAMBDA_MIN + i as f32 + (k as f32 + 0.5) / 16.0) as f64)
+                        .sum::<f64>()
+                        / 16.0
+                })
+                .collect();
+            let mean = cells.iter().sum::<f64>() / BINS as f64;
+            for c in &mut cells {
+                *c += FLOOR as f64 * mean;
+            }
+            let total: f64 = cells.iter().sum();
+            let expected: Vec<f64> = cells.iter().map(|c| c / total * n as f64).collect();
+            let mut observed = vec![0.0f64; BINS];
+            let mut rng = crate::sampling::rng::SplitMix64::new(17);
+            for _ in 0..n {
+                let (l, _) = w.sample(rng.uniform());
+                observed[((l - LAMBDA_MIN) as usize).min(BINS - 1)] += 1.0;
+            }
+            let (chi2, dof) = chi2_statistic(&observed, &expected);
+            let p = chi2_p_value(chi2, dof);
+            assert!(p > sidak_threshold(), "{name}: chi2 {chi2} dof {dof} p {p}");
+        }
     }
 }

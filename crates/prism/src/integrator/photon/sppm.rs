@@ -60,6 +60,9 @@ pub struct PhotonSettings {
     /// Progressive (SPPM): a photon pass per iteration, radii shrinking. Otherwise
     /// one photon map at a fixed radius, gathered by every camera sample.
     pub progressive: bool,
+    /// Direct light at gather points from the photons too, instead of next-event
+    /// estimation (prism's "bool directphotons": the photon map seen as it is).
+    pub direct_photons: bool,
 }
 
 impl Default for PhotonSettings {
@@ -69,6 +72,7 @@ impl Default for PhotonSettings {
             radius: 1.0,
             seed: 0,
             progressive: true,
+            direct_photons: false,
         }
     }
 }
@@ -191,7 +195,7 @@ pub fn render(
                     let path = camera_path(scene, &filter, (x, y), iter, &mut sampler, &mut counter);
                     dispersive += path.dispersive as u64;
                     let radius = if settings.progressive { st.radius } else { fixed_r };
-                    let g = gather(scene, &path, smap, vmap, radius, vol_r);
+                    let g = gather(scene, &path, smap, vmap, radius, vol_r, settings.direct_photons);
                     if !(path.finite && g.finite()) {
                         st.dropped += 1;
                         st.weight += path.filter_weight as f64;
@@ -296,7 +300,9 @@ fn gather(
     vmap: &PhotonTree,
     radius: f64,
     vol_radius: f64,
+    direct_photons: bool,
 ) -> Gathered {
+    let min_depth = u32::from(!direct_photons);
     let mut g = Gathered {
         phi: [0.0; 3],
         m: 0,
@@ -306,7 +312,7 @@ fn gather(
         let material = &scene.materials[vp.material as usize];
         let resolved = material.resolve(&vp.ctx);
         smap.for_each_in_ball(vp.p, radius as f32, |ph: &Photon| {
-            if ph.depth == 0 || ph.depth > vp.budget {
+            if ph.depth < min_depth || ph.depth > vp.budget {
                 return;
             }
             let wl = single(ph.lambda);
@@ -365,6 +371,7 @@ fn photon_pass(
     progress: &(dyn Fn(u64) + Sync),
 ) -> (Vec<Photon>, Vec<Photon>) {
     let max_depth = scene.settings.max_depth;
+    let direct = scene.settings.photon.direct_photons;
     let chunks: Vec<(Vec<Photon>, Vec<Photon>)> = (0..count.div_ceil(PHOTON_CHUNK))
         .into_par_iter()
         .map(|c| {
@@ -379,7 +386,7 @@ fn photon_pass(
                 let Some(e) = sources.emit(scene, &mut rng) else {
                     continue;
                 };
-                trace(scene, &e, &mut rng, max_depth, false, |store, ph| match store {
+                trace(scene, &e, &mut rng, max_depth, direct, |store, ph| match store {
                     Store::Surface => surface.push(ph),
                     Store::Volume => volume.push(ph),
                 });

@@ -259,7 +259,8 @@ pub fn camera_path(
         let flags = bsdf.flags();
         let wo = bsdf.render_to_local(si.wo);
         let current = medium_at(scene, medium, &lambda, &mut slot).cloned();
-        if flags.is_non_specular() {
+        let direct_photons = scene.settings.photon.direct_photons && flags.is_diffuse();
+        if flags.is_non_specular() && !direct_photons {
             let scatter = Scatter::Surface {
                 si,
                 bsdf: &bsdf,
@@ -286,7 +287,7 @@ pub fn camera_path(
         if flags.is_diffuse() {
             // The gather point; the BSDF sample only finds emission for the MIS pair
             // of the light sample above.
-            if let Some((bs, cos)) = &bs {
+            if let Some((bs, cos)) = bs.as_ref().filter(|_| !direct_photons) {
                 let beta_b = beta * bs.f * (*cos / bs.pdf);
                 let pdf_b = if bs.pdf_is_proportional {
                     bsdf.pdf_with_local_wo(wo, bs.wi, TransportMode::Radiance)

@@ -517,11 +517,14 @@ impl Builder {
             ));
         }
         let seed = params.get_one_int("seed", seed as i32)? as u64;
+        // prism extension: the photon map seen as it is, direct light included.
+        let direct_photons = params.get_one_bool("directphotons", false)?;
         Ok(PhotonSettings {
             photons: photons.max(0) as u64,
             radius,
             seed,
             progressive,
+            direct_photons,
         })
     }
 
