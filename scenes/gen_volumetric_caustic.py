@@ -16,12 +16,13 @@ import math
 import os
 
 BOX = 1.0  # half width of the box: x, z in [-1, 1], y in [0, 2]
-FOG_S, FOG_A, FOG_G = 0.3, 0.01, 0.2  # per metre; Henyey-Greenstein g
+FOG_S, FOG_A, FOG_G = 0.35, 0.01, 0.0  # per metre; Henyey-Greenstein g (isotropic)
 BALL_R = 0.3
 BALL = (0.0, 1.25, 0.0)
 LIGHT_Y = 1.98
 LIGHT_HALF = 0.02  # 4 cm square light
-LIGHT_L = (5000.0, 3900.0, 2500.0)  # warm white; the 4 cm square emits about 20 W
+LIGHT_L = (14000.0, 11000.0, 7000.0)  # warm white; the 4 cm square emits about 55 W
+SHADE_HALF, SHADE_DEPTH = 0.12, 0.18  # a black open box around the light: a lamp shade
 ETA = 1.5
 # Ball lens: effective focal length n r / (2 (n - 1)) from the centre; the light's image.
 F = ETA * BALL_R / (2 * (ETA - 1))
@@ -30,7 +31,7 @@ V = 1 / (1 / F - 1 / U)
 FOCUS_Y = BALL[1] - V
 RES = 256
 RADIUS = 0.012  # initial gather radius: 0.6 % of the box
-PHOTONS = 200000
+PHOTONS = 1000000
 ITERS = 64
 
 
@@ -48,8 +49,12 @@ w("# Cornell-like box, open towards the camera, is filled with homogeneous fog (
   % FOG_S)
 w("# sigma_a %g per metre, g %g); a smooth glass ball (eta %g, radius %g m) hangs %.2f m"
   % (FOG_A, FOG_G, ETA, BALL_R, U))
-w("# under a %g cm square ceiling light. The ball casts a shadow through the fog and focuses"
-  % (200 * LIGHT_HALF))
+d = SHADE_DEPTH - (2 * b - LIGHT_Y)  # light to the shade's rim
+w("# under a %g cm square ceiling light in a black shade: a beam lit fully to %.0f degrees"
+  % (200 * LIGHT_HALF, math.degrees(math.atan((SHADE_HALF - LIGHT_HALF) / d))))
+w("# from the vertical, its penumbra out to %.0f (the ball fills %.0f degrees)."
+  % (math.degrees(math.atan((SHADE_HALF + LIGHT_HALF) / d)), math.degrees(math.asin(BALL_R / U))))
+w("# The ball casts a shadow through the lit fog and focuses")
 w("# the light into a bright cone narrowing to y = %.2f m (thick-lens estimate), just above"
   % FOCUS_Y)
 w("# the floor, where it lands as a hot spot. Only photon mapping finds this light quickly:")
@@ -91,7 +96,17 @@ w("AttributeBegin  # the light, facing down")
 w('  AreaLightSource "diffuse" "rgb L" [ %g %g %g ]' % LIGHT_L)
 w('  Material "diffuse" "rgb reflectance" [ 0 0 0 ]')
 h = LIGHT_HALF
-w(quad((-h, LIGHT_Y, -h), (-h, LIGHT_Y, h), (h, LIGHT_Y, h), (h, LIGHT_Y, -h)))
+# Wound so that its normal (pbrt: (p0 - p2) x (p1 - p2)) points down, the side it lights.
+w(quad((-h, LIGHT_Y, -h), (h, LIGHT_Y, -h), (h, LIGHT_Y, h), (-h, LIGHT_Y, h)))
+w("AttributeEnd")
+w("AttributeBegin  # the lamp shade, black, open at the bottom: a beam of about 30 degrees")
+w('  Material "diffuse" "rgb reflectance" [ 0 0 0 ]')
+a, yt = SHADE_HALF, 2 * b - 0.001
+yb = yt - SHADE_DEPTH
+w(quad((-a, yb, -a), (a, yb, -a), (a, yt, -a), (-a, yt, -a)))
+w(quad((-a, yb, a), (a, yb, a), (a, yt, a), (-a, yt, a)))
+w(quad((-a, yb, -a), (-a, yb, a), (-a, yt, a), (-a, yt, -a)))
+w(quad((a, yb, -a), (a, yb, a), (a, yt, a), (a, yt, -a)))
 w("AttributeEnd")
 w("AttributeBegin  # the glass ball: vacuum inside, fog outside")
 w('  MediumInterface "" "fog"')

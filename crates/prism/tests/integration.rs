@@ -21,6 +21,7 @@ mod media;
 mod meshes;
 mod metamer;
 mod motion;
+mod photon;
 mod shapes;
 mod spectra;
 mod spectral_film;

@@ -1,7 +1,6 @@
 //! Colorimetry: spectra to CIE 1931 XYZ and XYZ to linear sRGB / Rec.709 (IEC 61966-2-1).
 
 use super::data::cie::{CIE_LAMBDA_MIN, CIE_SAMPLES, CIE_X, CIE_Y, CIE_Y_INTEGRAL, CIE_Z};
-#[cfg(test)]
 use super::DenseSpectrum;
 use super::{SampledSpectrum, SampledWavelengths, N_LAMBDA};
 use std::sync::OnceLock;
@@ -47,15 +46,14 @@ pub fn luminance(rgb: [f32; 3]) -> f32 {
 }
 
 /// The colour matching functions as dense spectra: the reference form of the film's
-/// sample-to-RGB conversion, which `sampled_to_linear_srgb` must match.
-#[cfg(test)]
+/// sample-to-RGB conversion, which `sampled_to_linear_srgb` must match, and what
+/// tests weigh single wavelengths by.
 pub struct Cmf {
     pub x: DenseSpectrum,
     pub y: DenseSpectrum,
     pub z: DenseSpectrum,
 }
 
-#[cfg(test)]
 pub fn cmf() -> &'static Cmf {
     static C: OnceLock<Cmf> = OnceLock::new();
     C.get_or_init(|| {

@@ -298,9 +298,12 @@ pub fn camera_path(
                 let from = (si, bsdf.normal(), ray.time);
                 ld += beta_b * emission_along(scene, from, bs.wi, next, pdf_b, &lambda, rays);
             }
+            // Photons that scattered up to D - s times count here (from one, or from
+            // zero when they bring the direct light too).
+            let useful = s < max_depth || scene.settings.photon.direct_photons;
             if lambda.secondary_terminated() {
                 out.dispersive = true;
-            } else if s < max_depth {
+            } else if useful {
                 if let Some(weight) = weight_of(beta, &steps, &lambda) {
                     out.vp = Some(VisiblePoint {
                         p: si.hit.p,
