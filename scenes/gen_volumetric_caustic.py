@@ -21,7 +21,7 @@ BALL_R = 0.3
 BALL = (0.0, 1.25, 0.0)
 LIGHT_Y = 1.98
 LIGHT_HALF = 0.02  # 4 cm square light
-LIGHT_L = (14000.0, 11000.0, 7000.0)  # warm white; the 4 cm square emits about 55 W
+LIGHT_L = (5000.0, 3900.0, 2500.0)  # warm white; the 4 cm square emits about 20 W
 SHADE_HALF, SHADE_DEPTH = 0.12, 0.18  # a black open box around the light: a lamp shade
 ETA = 1.5
 # Ball lens: effective focal length n r / (2 (n - 1)) from the centre; the light's image.
@@ -32,7 +32,7 @@ FOCUS_Y = BALL[1] - V
 RES = 256
 RADIUS = 0.012  # initial gather radius: 0.6 % of the box
 PHOTONS = 1000000
-ITERS = 64
+ITERS = 48
 
 
 def quad(p0, p1, p2, p3):
@@ -54,14 +54,15 @@ w("# under a %g cm square ceiling light in a black shade: a beam lit fully to %.
   % (200 * LIGHT_HALF, math.degrees(math.atan((SHADE_HALF - LIGHT_HALF) / d))))
 w("# from the vertical, its penumbra out to %.0f (the ball fills %.0f degrees)."
   % (math.degrees(math.atan((SHADE_HALF + LIGHT_HALF) / d)), math.degrees(math.asin(BALL_R / U))))
-w("# The ball casts a shadow through the lit fog and focuses")
-w("# the light into a bright cone narrowing to y = %.2f m (thick-lens estimate), just above"
+w("# The ball casts a shadow through the lit fog and focuses the light into a bright cone")
+w("# narrowing to y = %.2f m (thick-lens estimate), just above the floor, where it lands as"
   % FOCUS_Y)
-w("# the floor, where it lands as a hot spot. Only photon mapping finds this light quickly:")
-w("# a path tracer's shadow rays from the fog stop at the glass. The ball is vacuum inside.")
+w("# a hot spot. Only photon mapping finds this light quickly: a path tracer's shadow rays")
+w("# from the fog stop at the glass. The ball is vacuum inside.")
 w("# Render: prism render scenes/volumetric-caustic.pbrt -o volumetric-caustic.png")
-w("#   (SPPM: %d iterations of %d photons, about a minute on 2 cores); compare" % (ITERS, PHOTONS))
-w('#   prism render scenes/volumetric-caustic.pbrt --time 60 with Integrator "volpath".')
+w("#   (SPPM: %d iterations of %d photons, under a minute on 2 cores). With Integrator"
+  % (ITERS, PHOTONS))
+w('#   "volpath" and --time 60 instead, the cone is still a haze of fireflies.')
 w('MakeNamedMedium "fog" "string type" "homogeneous" "rgb sigma_a" [ %g %g %g ]' % ((FOG_A,) * 3))
 w('  "rgb sigma_s" [ %g %g %g ] "float scale" 1 "float g" %g' % (FOG_S, FOG_S, FOG_S, FOG_G))
 w('MediumInterface "fog" "fog"  # the camera and every shape are in the fog')

@@ -76,8 +76,9 @@ fn disk_irradiance(i_y: f64, x: f64, r: f64) -> f64 {
 /// the photons within r, divided by pi r^2 and the photon count, equals the point
 /// light's irradiance I cos(theta) / d^2 (averaged over the same disk) within 2 %, at
 /// the foot of the light and 0.5 and 1 away. Standard error: the photons' powers are
-/// nearly equal (their wavelengths follow the light's spectrum), so it is about
-/// 1/sqrt(K) for K photons found: below 0.5 %, checked.
+/// summed with their luminance weights, which vary with their wavelengths: its
+/// relative standard error is sqrt(sum v^2) / sum v over the photons found, below
+/// 0.5 % (checked), so 2 % is over four of them.
 #[test]
 fn photon_irradiance_under_a_point_light() {
     let scene = scene(&point_over_plane(""));
@@ -227,4 +228,171 @@ Shape "trianglemesh" "integer indices" [0 1 2 0 2 3] "point3 P" [-3 -3 0  3 -3 0
         );
     }
     assert!((xs - xp).abs() < 0.002 && (ys - yp).abs() < 0.002);
+}
+
+/// The peer harness (`$PRISM_PEERS`, default `<repo>/../shared/peers`).
+fn peers_dir() -> std::path::PathBuf {
+    std::env::var_os("PRISM_PEERS")
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(|| {
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/peers")
+        })
+}
+
+/// A peer scene rendered by SPPM at 64x64 (box filter) with `iterations`, and the
+/// reference box-filtered down to 64x64; None without the peer harness.
+fn peer_sppm(name: &str, iterations: u32) -> Option<(Vec<[f32; 3]>, Vec<[f32; 3]>)> {
+    let peers = peers_dir();
+    let (file, reference) = (
+        peers.join(format!("scenes/{name}.pbrt")),
+        peers.join(format!("refs/{name}.exr")),
+    );
+    if !file.exists() || !reference.exists() {
+        eprintln!("skipped: no peer harness at {} (set PRISM_PEERS)", peers.display());
+        return None;
+    }
+    let text = std::fs::read_to_string(&file).unwrap();
+    let text: String = text
+        .lines()
+        .map(|l| {
+            if l.starts_with("Integrator") {
+                "Integrator \"sppm\" \"integer maxdepth\" 8 \"integer photonsperiteration\" 100000 \"float radius\" 0.02".to_owned()
+            } else if l.starts_with("PixelFilter") {
+                "PixelFilter \"box\" \"float xradius\" 0.5 \"float yradius\" 0.5".to_owned()
+            } else {
+                l.to_owned()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    let opts = prism::scene::builder::LoadOptions {
+        spp: Some(iterations),
+        resolution: Some((64, 64)),
+        ..Default::default()
+    };
+    let scene = try_load_in(&text, &peers.join("scenes"), opts).unwrap().scene;
+    let film = render_seeded(&scene, 0);
+    let r = prism::imageio::read_exr(&reference).unwrap();
+    assert_eq!((r.width, r.height), (256, 256));
+    let down = (0..64 * 64)
+        .map(|k| {
+            let (x, y) = (k % 64, k / 64);
+            let mut s = [0.0f32; 3];
+            for j in 0..4 {
+                for i in 0..4 {
+                    let p = r.pixels[(4 * y + j) * 256 + 4 * x + i];
+                    for c in 0..3 {
+                        s[c] += p[c] / 16.0;
+                    }
+                }
+            }
+            s
+        })
+        .collect();
+    Some((film.to_rgb(1.0), down))
+}
+
+/// Mean luminance ratio and relMSE of `img` to `reference` over the pixels whose
+/// reference holds no emitter (luminance above 1): those pixels' partial coverage of
+/// the light is anti-aliasing noise at 64 samples, and half of the image's mean.
+fn compare(img: &[[f32; 3]], reference: &[[f32; 3]]) -> (f64, f64) {
+    let keep: Vec<usize> = (0..img.len())
+        .filter(|&i| luminance(reference[i]) < 0.5)
+        .collect();
+    let (mut a, mut b, mut e) = (0.0f64, 0.0f64, 0.0f64);
+    for &i in &keep {
+        a += luminance(img[i]) as f64;
+        b += luminance(reference[i]) as f64;
+        for c in 0..3 {
+            let (x, y) = (img[i][c] as f64, reference[i][c] as f64);
+            e += (x - y).powi(2) / (y * y + 1e-2);
+        }
+    }
+    (a / b, e / (3 * keep.len()) as f64)
+}
+
+/// SPPM converges to Mitsuba 3's 4096-spp references of the peer Cornell box and its
+/// fog-filled form: after 64 iterations of 100,000 photons the mean luminance is within
+/// 1 %, and on the Cornell box the relMSE falls by more than half from 16 to 64
+/// iterations (measured: 0.0196 to 0.0078, a rate of N^-0.66; SPPM's is N^-2/3).
+#[test]
+fn sppm_converges_to_the_peer_references() {
+    let Some((c16, reference)) = peer_sppm("cornell", 16) else {
+        return;
+    };
+    let (c64, _) = peer_sppm("cornell", 64).unwrap();
+    let (r16, e16) = compare(&c16, &reference);
+    let (r64, e64) = compare(&c64, &reference);
+    eprintln!("cornell: 16 iterations {r16:.4} relMSE {e16:.5}; 64: {r64:.4} relMSE {e64:.5}");
+    assert!((r64 - 1.0).abs() < 0.01, "cornell mean luminance ratio {r64}");
+    assert!(e64 < 0.5 * e16, "relMSE {e16} at 16 iterations, {e64} at 64");
+    let (f64_, fog_ref) = peer_sppm("cornell-fog", 64).unwrap();
+    let (rf, ef) = compare(&f64_, &fog_ref);
+    eprintln!("cornell-fog: 64 iterations {rf:.4} relMSE {ef:.5}");
+    assert!((rf - 1.0).abs() < 0.01, "cornell-fog mean luminance ratio {rf}");
+}
+
+/// The same scene, seed and iterations give the same SPPM image for 1 and 3 threads
+/// (photons are traced in chunks whose results are concatenated in order, and each
+/// pixel's gathering sums in the photon tree's fixed order), with media too.
+#[test]
+fn sppm_is_thread_independent() {
+    let src = r#"LookAt 0 0.5 3  0 0 0  0 1 0
+Camera "perspective" "float fov" 40
+Film "rgb" "integer xresolution" 24 "integer yresolution" 20
+Sampler "independent" "integer pixelsamples" 3
+Integrator "sppm" "integer maxdepth" 5 "integer photonsperiteration" 20000 "float radius" 0.1
+MakeNamedMedium "fog" "string type" "homogeneous" "rgb sigma_a" [0.05 0.05 0.05] "rgb sigma_s" [0.3 0.3 0.3]
+MediumInterface "" "fog"
+WorldBegin
+LightSource "spot" "point3 from" [0 2 0] "point3 to" [0 0 0] "float coneangle" 30 "rgb I" [5 5 5]
+Material "diffuse" "rgb reflectance" [0.6 0.5 0.4]
+Shape "trianglemesh" "integer indices" [0 1 2 0 2 3] "point3 P" [-3 -1 -3  -3 -1 3  3 -1 3  3 -1 -3]
+AttributeBegin
+  Material "dielectric" "float eta" 1.5
+  Shape "sphere" "float radius" 0.5
+AttributeEnd
+"#;
+    let scene = scene(src);
+    let render_on = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| render_seeded(&scene, 4))
+    };
+    let bits = |f: &prism::film::Film| {
+        f.pixels
+            .iter()
+            .map(|p| p.rgb_sum.map(f64::to_bits))
+            .collect::<Vec<_>>()
+    };
+    let (a, b) = (render_on(1), render_on(3));
+    assert!(a.pixels.iter().any(|p| p.rgb_sum[0] > 0.0));
+    assert!(bits(&a) == bits(&b), "films differ between 1 and 3 threads");
+}
+
+/// What the photon integrators refuse, with the location of the offending directive.
+#[test]
+fn photon_integrators_report_what_they_cannot_render() {
+    let grid = r#"MakeNamedMedium "smoke" "string type" "uniformgrid" "integer nx" 1 "integer ny" 1 "integer nz" 1 "float density" [1]
+MediumInterface "" "smoke"
+Integrator "sppm"
+WorldBegin
+LightSource "point"
+"#;
+    assert_error_at(grid, "Integrator", &["sppm", "homogeneous media"]);
+    let spectral = "Film \"spectral\"\nIntegrator \"photonmap\"\nWorldBegin\nLightSource \"point\"\n";
+    assert_error_at(spectral, "Integrator", &["photonmap", "spectral film"]);
+    let moving = "Integrator \"sppm\"\nWorldBegin\nActiveTransform EndTime\nTranslate 1 0 0\nActiveTransform All\nLightSource \"point\"\n";
+    assert_error_at(moving, "Integrator", &["sppm", "moving light"]);
+    let radius = "Integrator \"sppm\" \"float radius\" -1\nWorldBegin\n";
+    assert_error_at(radius, "\"float radius\"", &["radius", "positive"]);
+    let count = "Integrator \"sppm\" \"integer photonsperiteration\" 0\nWorldBegin\n";
+    assert_error_at(count, "\"integer photonsperiteration\"", &["photonsperiteration"]);
+    // pbrt-v4's parameters are taken, and photonmap's are its own.
+    load("Integrator \"sppm\" \"integer maxdepth\" 3 \"integer photonsperiteration\" -1 \"float radius\" 0.5 \"integer seed\" 7\nWorldBegin\n");
+    load("Integrator \"photonmap\" \"integer photons\" 1000 \"float radius\" 0.5\nWorldBegin\n");
+    let wrong = "Integrator \"photonmap\" \"integer photonsperiteration\" 5\nWorldBegin\n";
+    assert_error_at(wrong, "\"integer photonsperiteration\"", &["unknown parameter"]);
 }
