@@ -34,8 +34,8 @@ LIGHT_HALF = 0.02
 LIGHT_L = 12000.0  # about 60 W from a 4 cm square
 RES = (320, 240)
 RADIUS = 0.01  # initial gather radius: 0.5 % of the pool
-PHOTONS = 1000000
-ITERS = 48
+PHOTONS = 2000000
+ITERS = 40
 
 
 def height(x, z):

@@ -396,3 +396,103 @@ LightSource "point"
     let wrong = "Integrator \"photonmap\" \"integer photonsperiteration\" 5\nWorldBegin\n";
     assert_error_at(wrong, "\"integer photonsperiteration\"", &["unknown parameter"]);
 }
+
+/// A floor, a glass ball under a point light, and `extra` (the mirror, or the mirror
+/// images of everything); 64x64 pixels.
+fn caustic_scene(camera: &str, integrator: &str, spp: u32, extra: &str) -> String {
+    format!(
+        r#"LookAt {camera}  0 1 0
+Camera "perspective" "float fov" 40
+Film "rgb" "integer xresolution" 64 "integer yresolution" 64
+Sampler "independent" "integer pixelsamples" {spp}
+Integrator {integrator}
+WorldBegin
+LightSource "point" "point3 from" [0 2 0] "rgb I" [3 3 3]
+Material "diffuse" "rgb reflectance" [0.5 0.5 0.5]
+Shape "trianglemesh" "integer indices" [0 1 2 0 2 3] "point3 P" [-1.5 0 -3  -1.5 0 3  3 0 3  3 0 -3]
+AttributeBegin
+  Material "dielectric" "float eta" 1.5
+  Translate 0 0.9 0
+  Shape "sphere" "float radius" 0.4
+AttributeEnd
+{extra}
+"#
+    )
+}
+
+/// A glass ball's caustic seen only in a mirror. The mirror is the plane x = -1.5 (a
+/// conductor of eta 0.001 and k 1000: reflectance 1 - 4e-6), and the camera looks into
+/// it, away from the ball. Reflecting everything but the mirror in that plane gives a
+/// world without the mirror in which the camera's image sees, directly, what the
+/// camera sees in the mirror: the same floor and ball lit by the lamp and by its image
+/// (the mirror lights the floor too), beside their own images. Light tracing renders
+/// that world's caustic (it cannot render a caustic seen in a mirror); SPPM renders the
+/// mirror scene. Their images, one flipped left to right, agree in the caustic's
+/// brightness relative to the lit floor.
+///
+/// Noise: each is rendered with 4 seeds; the ratio's mean and standard error come from
+/// their spread, and the two must agree within 4 combined standard errors (the
+/// standard error is checked to be below 2 %, so a 8 % error fails).
+#[test]
+fn a_caustic_seen_in_a_mirror_matches_light_tracing_of_the_mirror_image() {
+    let mirror = r#"AttributeBegin
+  Material "conductor" "spectrum eta" [300 0.001 900 0.001] "spectrum k" [300 1000 900 1000] "float roughness" 0
+  Shape "trianglemesh" "integer indices" [0 1 2 0 2 3] "point3 P" [-1.5 0 -3  -1.5 4 -3  -1.5 4 3  -1.5 0 3]
+AttributeEnd"#;
+    let images = r#"LightSource "point" "point3 from" [-3 2 0] "rgb I" [3 3 3]
+Shape "trianglemesh" "integer indices" [0 1 2 0 2 3] "point3 P" [-6 0 -3  -6 0 3  -1.5 0 3  -1.5 0 -3]
+AttributeBegin
+  Material "dielectric" "float eta" 1.5
+  Translate -3 0.9 0
+  Shape "sphere" "float radius" 0.4
+AttributeEnd"#;
+    let sppm = scene(&caustic_scene(
+        "-0.5 2.5 0  -3 0 0",
+        r#""sppm" "integer maxdepth" 8 "integer photonsperiteration" 25000 "float radius" 0.02"#,
+        256,
+        mirror,
+    ));
+    let light = scene(&caustic_scene(
+        "-2.5 2.5 0  0 0 0",
+        r#""lightpath" "integer maxdepth" 8"#,
+        512,
+        images,
+    ));
+    // Mean luminance of the caustic (the image centre, where the camera looks) and of
+    // a lit stretch of floor near the top of the image, left of the ball (which light
+    // tracing renders black); `flip` mirrors the columns.
+    let regions = |scene: &Scene, seed: u64, flip: bool| {
+        let rgb = render_seeded(scene, seed).to_rgb(1.0);
+        let mean = |(x0, x1): (usize, usize), (y0, y1): (usize, usize)| {
+            let mut s = 0.0;
+            for y in y0..y1 {
+                for x in x0..x1 {
+                    let x = if flip { 63 - x } else { x };
+                    s += luminance(rgb[y * 64 + x]) as f64;
+                }
+            }
+            s / ((x1 - x0) * (y1 - y0)) as f64
+        };
+        (mean((29, 35), (29, 35)), mean((2, 20), (2, 10)))
+    };
+    let stats = |v: &[f64]| {
+        let n = v.len() as f64;
+        let m = v.iter().sum::<f64>() / n;
+        let var = v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0);
+        (m, (var / n).sqrt())
+    };
+    let (mut ra, mut rb) = (Vec::new(), Vec::new());
+    for seed in 0..4 {
+        let (c, l) = regions(&sppm, seed, false);
+        ra.push(c / l);
+        let (c, l) = regions(&light, seed, true);
+        rb.push(c / l);
+    }
+    let ((a, sa), (b, sb)) = (stats(&ra), stats(&rb));
+    let se = (sa * sa + sb * sb).sqrt();
+    eprintln!("caustic / lit floor: sppm in the mirror {a:.3} +- {sa:.3}, light tracing {b:.3} +- {sb:.3}");
+    // The caustic is tens of times brighter than the floor around it.
+    assert!(b > 20.0, "light tracing's caustic ratio {b}");
+    assert!(se < 0.02 * b, "standard error {se} of {b}");
+    assert!((a - b).abs() < 4.0 * se, "sppm {a} +- {sa}, lightpath {b} +- {sb}");
+}
