@@ -496,3 +496,120 @@ AttributeEnd"#;
     assert!(se < 0.02 * b, "standard error {se} of {b}");
     assert!((a - b).abs() < 4.0 * se, "sppm {a} +- {sa}, lightpath {b} +- {sb}");
 }
+
+/// Refraction of the unit direction `d` at a surface of unit normal `n` (facing the
+/// side `d` arrives from) from index `n1` into `n2`; None at total internal reflection.
+fn snell(d: [f64; 2], n: [f64; 2], n1: f64, n2: f64) -> Option<[f64; 2]> {
+    let cos_i = -(d[0] * n[0] + d[1] * n[1]);
+    let r = n1 / n2;
+    let k = 1.0 - r * r * (1.0 - cos_i * cos_i);
+    if k < 0.0 {
+        return None;
+    }
+    let c = r * cos_i - k.sqrt();
+    Some([r * d[0] + c * n[0], r * d[1] + c * n[1]])
+}
+
+/// Where `o + t d` meets the line through `a` and `b` (2D), as a point.
+fn meet(o: [f64; 2], d: [f64; 2], a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
+    let e = [b[0] - a[0], b[1] - a[1]];
+    let den = d[0] * e[1] - d[1] * e[0];
+    let t = ((a[0] - o[0]) * e[1] - (a[1] - o[1]) * e[0]) / den;
+    [o[0] + t * d[0], o[1] + t * d[1]]
+}
+
+/// A narrow beam from a spot light through an equilateral prism of strongly dispersive
+/// glass (n = 1.60 at 450 nm, 1.50 at 650 nm, linear in between) onto a screen: the
+/// photons, each refracted at its own wavelength, land where Snell's law puts the
+/// beam of each colour. Each colour is rendered alone (a lamp of an 8 nm band around
+/// it), and the brightness-weighted centroid of its spot on the screen is within one
+/// pixel (1/64 of the 0.6-unit field) of the traced height; the two spots lie 18
+/// pixels apart.
+#[test]
+fn a_prism_spreads_the_beam_where_snells_law_puts_each_colour() {
+    let eta = |l: f64| 1.60 - 0.10 * (l - 450.0) / 200.0;
+    // The prism's cross-section (x, y), extruded over z in [-0.3, 0.3].
+    let (b1, b2, apex) = ([-0.25, -0.2], [0.25, -0.2], [0.0, -0.2 + 0.25 * 3f64.sqrt()]);
+    let mid = [(b1[0] + apex[0]) / 2.0, (b1[1] + apex[1]) / 2.0];
+    let a20 = 20f64.to_radians();
+    let d0 = [a20.cos(), a20.sin()];
+    let from = [mid[0] - 0.8 * d0[0], mid[1] - 0.8 * d0[1]];
+    let screen_x = 1.0;
+    let traced = |l: f64| {
+        let n_left = [-(30f64.to_radians().cos()), 30f64.to_radians().sin()];
+        let d1 = snell(d0, n_left, 1.0, eta(l)).unwrap();
+        let p1 = meet(mid, d1, apex, b2);
+        // Leaving through the right face, whose outward normal is (cos 30, sin 30):
+        // the normal facing the arriving side points inwards.
+        let n_right = [-(30f64.to_radians().cos()), -(30f64.to_radians().sin())];
+        let d2 = snell(d1, n_right, eta(l), 1.0).unwrap();
+        p1[1] + (screen_x - p1[0]) * d2[1] / d2[0]
+    };
+    let (y450, y650) = (traced(450.0), traced(650.0));
+    let yc = 0.5 * (y450 + y650);
+    let w = 0.3;
+    let src = |band: (f64, f64)| {
+        format!(
+            r#"LookAt 0.9 {yc} 0  1 {yc} 0  0 1 0
+Camera "orthographic" "float screenwindow" [-{w} {w} -{w} {w}]
+Film "rgb" "integer xresolution" 64 "integer yresolution" 64
+Sampler "independent" "integer pixelsamples" 16
+Integrator "sppm" "integer maxdepth" 4 "integer photonsperiteration" 50000 "float radius" 0.004
+WorldBegin
+LightSource "spot" "point3 from" [{fx} {fy} 0] "point3 to" [{tx} {ty} 0] "float coneangle" 0.15 "float conedeltaangle" 0
+  "spectrum I" [350 0 {l0} 0 {l1} 1 {l2} 1 {l3} 0 850 0]
+AttributeBegin
+  Material "diffuse" "rgb reflectance" [0.8 0.8 0.8]
+  Shape "trianglemesh" "integer indices" [0 1 2 0 2 3] "point3 P" [1 -1 -1  1 -1 1  1 2 1  1 2 -1]
+AttributeEnd
+AttributeBegin
+  Material "dielectric" "spectrum eta" [350 1.65 450 1.60 650 1.50 850 1.40]
+  Shape "trianglemesh" "point3 P" [{ax} {ay} -0.3  {bx} {by} -0.3  {cx} {cy} -0.3  {ax} {ay} 0.3  {bx} {by} 0.3  {cx} {cy} 0.3]
+    "integer indices" [0 2 1  3 4 5  0 1 4 0 4 3  1 2 5 1 5 4  2 0 3 2 3 5]
+AttributeEnd
+"#,
+            fx = from[0],
+            fy = from[1],
+            tx = mid[0],
+            ty = mid[1],
+            l0 = band.0 - 6.0,
+            l1 = band.0 - 4.0,
+            l2 = band.0 + 4.0,
+            l3 = band.0 + 6.0,
+            ax = b1[0],
+            ay = b1[1],
+            bx = b2[0],
+            by = b2[1],
+            cx = apex[0],
+            cy = apex[1],
+        )
+    };
+    // Pixel row j images the screen height yc + w - 2 w (j + 0.5) / 64.
+    let row_of = |y: f64| ((yc + w - y) / (2.0 * w)) * 64.0 - 0.5;
+    for (l, y) in [(450.0, y450), (650.0, y650)] {
+        let scene = scene(&src((l, l)));
+        let rgb = render_seeded(&scene, 2).to_rgb(1.0);
+        let lum: Vec<f64> = rgb.iter().map(|&p| luminance(p) as f64).collect();
+        let (imax, max) = lum
+            .iter()
+            .enumerate()
+            .fold((0, 0.0), |m, (i, &v)| if v > m.1 { (i, v) } else { m });
+        assert!(max > 0.0, "{l} nm: no light on the screen");
+        let (jm, im) = ((imax / 64) as i64, (imax % 64) as i64);
+        let (mut s, mut sj) = (0.0, 0.0);
+        for j in (jm - 5).max(0)..(jm + 6).min(64) {
+            for i in (im - 5).max(0)..(im + 6).min(64) {
+                let v = lum[(j * 64 + i) as usize];
+                if v > 0.2 * max {
+                    s += v;
+                    sj += v * j as f64;
+                }
+            }
+        }
+        let (got, want) = (sj / s, row_of(y));
+        eprintln!("{l} nm: spot at row {got:.2}, Snell's law {want:.2} (column {im})");
+        assert!((got - want).abs() < 1.0, "{l} nm: row {got}, Snell's law {want}");
+        assert!((im - 32).abs() <= 1, "{l} nm: column {im}");
+    }
+    assert!((row_of(y450) - row_of(y650)).abs() > 15.0);
+}
