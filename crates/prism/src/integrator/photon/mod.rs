@@ -30,6 +30,7 @@ pub mod tracer;
 pub mod tree;
 pub mod visible;
 
+use crate::medium::MediumId;
 use glam::Vec3;
 
 /// A stored photon: where it is, where it was going, its wavelength and power.
@@ -44,5 +45,10 @@ pub struct Photon {
     /// position, direction, wavelength); the estimate divides by the photon count.
     pub power: f32,
     /// Scattering events (surface or medium) on the photon's path before this one.
-    pub depth: u32,
+    pub depth: u16,
+    /// The medium it was in (vacuum for surface photons).
+    pub medium: MediumId,
+    /// A volume photon's extinction there at its wavelength (what the beam estimate's
+    /// transmittance in a homogeneous medium needs); 0 for surface photons.
+    pub sigma_t: f32,
 }

@@ -312,7 +312,8 @@ fn gather(
         let material = &scene.materials[vp.material as usize];
         let resolved = material.resolve(&vp.ctx);
         smap.for_each_in_ball(vp.p, radius as f32, |ph: &Photon| {
-            if ph.depth < min_depth || ph.depth > vp.budget {
+            let depth = ph.depth as u32;
+            if depth < min_depth || depth > vp.budget {
                 return;
             }
             let wl = single(ph.lambda);
@@ -335,18 +336,16 @@ fn gather(
         let Some(m) = scene.medium(seg.medium) else {
             continue;
         };
+        // A homogeneous medium's phase function is the same everywhere and at every
+        // wavelength; its extinction at each photon's wavelength came with the photon.
+        let phase = m.properties(seg.o, &single(550.0)).phase;
         let wo = -seg.d;
         vmap.for_each_near_segment(seg.o, seg.d, seg.len, vol_radius as f32, |ph, t| {
-            if ph.depth > seg.budget {
+            if ph.depth as u32 > seg.budget || ph.medium != seg.medium {
                 return;
             }
-            let wl = single(ph.lambda);
-            let mp = m.properties(ph.p, &wl);
-            let Some(sigma_t) = m.uniform_extinction(&wl) else {
-                return;
-            };
-            let tr = crate::medium::transmittance(sigma_t, t)[0];
-            let v = (seg.weight.at(ph.lambda) * tr * mp.phase.p(wo, -ph.d) * ph.power) as f64;
+            let tr = (-ph.sigma_t * t).exp();
+            let v = (seg.weight.at(ph.lambda) * tr * phase.p(wo, -ph.d) * ph.power) as f64;
             if v != 0.0 {
                 let rgb = wavelength_to_linear_srgb(ph.lambda);
                 for c in 0..3 {

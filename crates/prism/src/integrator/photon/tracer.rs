@@ -182,6 +182,7 @@ pub fn trace(
     surface_direct: bool,
     mut sink: impl FnMut(Store, Photon),
 ) {
+    let max_depth = max_depth.min(u16::MAX as u32);
     let wl = single(e.lambda);
     let mut lambda = wl;
     let mut ray = e.ray;
@@ -212,7 +213,7 @@ pub fn trace(
                     event = Some(None);
                     false
                 } else if um < p_absorb + p_scatter {
-                    event = Some(Some((c.p, mp.phase)));
+                    event = Some(Some((c.p, mp.phase, mp.sigma_a[0] + mp.sigma_s[0])));
                     false
                 } else {
                     true
@@ -220,7 +221,7 @@ pub fn trace(
             });
             match event {
                 Some(None) => return,
-                Some(Some((p, phase))) => {
+                Some(Some((p, phase, sigma_t))) => {
                     sink(
                         Store::Volume,
                         Photon {
@@ -228,7 +229,9 @@ pub fn trace(
                             d: ray.d,
                             lambda: e.lambda,
                             power,
-                            depth,
+                            depth: depth as u16,
+                            medium,
+                            sigma_t,
                         },
                     );
                     depth += 1;
@@ -293,7 +296,9 @@ pub fn trace(
                     d: ray.d,
                     lambda: e.lambda,
                     power,
-                    depth,
+                    depth: depth as u16,
+                    medium: MediumId::VACUUM,
+                    sigma_t: 0.0,
                 },
             );
         }

@@ -225,6 +225,8 @@ mod tests {
                     lambda: 500.0,
                     power: i as f32,
                     depth: 0,
+                    medium: crate::medium::MediumId::VACUUM,
+                    sigma_t: 0.0,
                 }
             })
             .collect()
