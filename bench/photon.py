@@ -12,8 +12,9 @@ to a .pbrt file, relative to the repository root or absolute):
    file's text: a changed scene gets a new reference; delete the file to render it again.
    It is made by SPPM itself (no other integrator gets these caustics to converge in
    minutes), so its own remaining noise and its radius bias count in every relMSE alike.
-2. Equal time: `prism render --time --seconds --spp 1048576` with seed 0, so that the
-   time limit is what stops each render, with
+2. Equal time: `prism render --time <--seconds> --spp 1048576` with seed 0, so that the
+   time limit is what stops each render (SPPM checks it after each iteration, so it may
+   run up to one iteration longer: the table shows the render's own seconds), with
    - sppm: the scene as written;
    - volpath if the scene uses participating media, else path: the scene with its
      Integrator line replaced (same maxdepth);
@@ -23,10 +24,20 @@ to a .pbrt file, relative to the repository root or absolute):
    PLY meshes) by relative paths cannot be used here.
 3. A markdown table: render seconds and spp (SPPM: iterations) from prism's summary line;
    relMSE against the reference (mean over pixels and RGB channels of
-   (a - b)^2 / (b^2 + 0.01), as the peers' compare.py); that relMSE over SPPM's; the mean
-   Rec.709 luminance over the reference's (the bias check); and SPPM's photons per second
-   from its "photons: N emitted (X M/s ...)" line. Every number also goes into
-   <workdir>/results-<date>.json.
+   (a - b)^2 / (b^2 + 0.01), as the peers' compare.py); that relMSE over SPPM's; the same
+   without the worst 0.1 % of the pixels (each pixel's error the mean over its channels)
+   and over SPPM's; the mean Rec.709 luminance over the reference's (the bias check); and
+   SPPM's photons per second from its "photons: N emitted (X M/s ...)" line. Every number
+   also goes into <workdir>/results-<date>.json.
+
+The trimmed relMSE is there because a few samples can decide the plain one. In the water
+caustic the light's glints in the waves (camera -> water -> light: a reflection sampled
+with probability F and weight 1, so a sample worth the light's whole radiance) reach a
+handful of pixels per render, for SPPM as for path tracing (photons do not help a camera
+path that ends on a light), and one such pixel in a 30 s SPPM image can outweigh the rest
+of its error. Leaving out the worst 0.1 % of the pixels (77 of 320x240) removes them; but it
+also removes a path tracer's fireflies where they are that few (volpath's on the fog's
+cone after a few seconds), which are its real error there: read the two together.
 
 prism is built first (`cargo build --release -q`) unless --no-build. With 2 threads and
 the defaults a run takes about (2 or 3) x --seconds per scene, plus the references once.
@@ -50,6 +61,7 @@ PRISM = os.path.join(REPO, 'target', 'release', 'prism')
 SCENES = ['volumetric-caustic', 'water-caustic']
 SEED, REF_SEED = 0, 1000
 MAX_SPP = 1 << 20  # so that --time is what stops every render
+TRIM = 0.001  # the trimmed relMSE leaves out this fraction of pixels, the worst
 SUMMARY = re.compile(r'rendered (\d+)x(\d+), (\d+) samples \((\d+) spp(, interrupted)?\) '
                      r'in ([\d.]+) s')
 PHOTONS = re.compile(r'photons: (\d+) emitted \(([\d.]+) M/s over ([\d.]+) s')
@@ -128,7 +140,10 @@ def compare(image, ref):
     a, b = load(image), load(ref)
     if a.shape != b.shape:
         sys.exit(f'{image}: {a.shape} against the reference {b.shape}')
-    return {'relmse': float(((a - b) ** 2 / (b ** 2 + 0.01)).mean()), 'lum_ratio': lum(a) / lum(b)}
+    e = ((a - b) ** 2 / (b ** 2 + 0.01)).mean(-1).ravel()
+    keep = np.sort(e)[:e.size - int(np.ceil(e.size * TRIM))]
+    return {'relmse': float(e.mean()), 'relmse_trimmed': float(keep.mean()),
+            'lum_ratio': lum(a) / lum(b)}
 
 
 def reference(name, path, src, a):
@@ -182,7 +197,7 @@ def main():
         w = lambda tag: os.path.join(a.workdir, f'{name}-{tag}')  # noqa: E731
         runs = [('sppm', path), ('volpath' if uses_media(src) else 'path', None),
                 ('lightpath', None)]
-        sppm_relmse = None
+        sppm = None
         for integ, file in runs:
             if file is None:
                 file = variant(src, integ, w(f'{integ}.pbrt'))
@@ -195,9 +210,10 @@ def main():
                 continue
             c = compare(w(f'{integ}.exr'), ref)
             if integ == 'sppm':
-                sppm_relmse = c['relmse']
+                sppm = c
             row = {'scene': name, 'integrator': integ, **r, **c,
-                   'relmse_over_sppm': c['relmse'] / sppm_relmse}
+                   'relmse_over_sppm': c['relmse'] / sppm['relmse'],
+                   'relmse_trimmed_over_sppm': c['relmse_trimmed'] / sppm['relmse_trimmed']}
             rows.append(row)
             print(json.dumps(row), file=sys.stderr, flush=True)
 
@@ -205,13 +221,14 @@ def main():
           f'references: SPPM, seed {REF_SEED}, '
           + ', '.join(f'{n} {v["spp"]} iterations in {v["seconds"]:.0f} s' for n, v in refs.items())
           + '.\n')
-    print('| scene | integrator | seconds | spp done | relMSE | relMSE / sppm | lum/ref | '
-          'photons/s |')
-    print('|---|---|---|---|---|---|---|---|')
+    print('| scene | integrator | seconds | spp done | relMSE | relMSE / sppm | '
+          f'relMSE w/o worst {100 * TRIM:g} % px | its / sppm | lum/ref | photons/s |')
+    print('|---|---|---|---|---|---|---|---|---|---|')
     for r in rows:
         pps = '-' if r['photons_per_s'] is None else f'{r["photons_per_s"] / 1e6:.2f} M'
         print(f'| {r["scene"]} | {r["integrator"]} | {r["seconds"]:.1f} | {r["spp"]} | '
-              f'{r["relmse"]:.3e} | {r["relmse_over_sppm"]:.3g} | {r["lum_ratio"]:.4f} | '
+              f'{r["relmse"]:.3e} | {r["relmse_over_sppm"]:.3g} | {r["relmse_trimmed"]:.3e} | '
+              f'{r["relmse_trimmed_over_sppm"]:.3g} | {r["lum_ratio"]:.4f} | '
               f'{pps} |')
     for n in notes:
         print(f'\nNote: {n}')

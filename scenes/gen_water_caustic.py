@@ -12,7 +12,10 @@ and together they draw the bright, sharp network of a pool's caustics on the flo
 walls. The camera looks down through the surface at an angle, so what it sees of the floor
 is a light -> water -> floor -> water -> camera path: photon mapping renders it, a path
 tracer only when a bounce from the floor happens to refract through the waves onto the
-light, a light tracer never (the camera cannot be reached through the water).
+light, a light tracer never (the camera cannot be reached through the water). The light's
+glints in the waves (camera -> water -> light, a reflection sampled with probability F and
+weight 1, so a sample of the light's full radiance) are rare, bright samples for every
+integrator here: a few per 64 iterations at 320x240.
 Run: python3 scenes/gen_water_caustic.py
 """
 import math
@@ -29,9 +32,9 @@ WAVES = [(0.0120, 0.62, 10.0, 0.0), (0.0090, 0.47, 67.0, 1.3), (0.0075, 0.37, 12
          (0.0055, 0.29, 191.0, 4.0), (0.0045, 0.23, 253.0, 0.7), (0.0030, 0.17, 317.0, 5.2),
          (0.0020, 0.13, 35.0, 3.3)]
 ETA = 1.33
-LIGHT = (0.3, 6.0, 2.6)  # centre of the light, facing down: high, behind the camera
-LIGHT_HALF = 0.065
-LIGHT_L = 12000.0  # about 650 W from a 13 cm square
+LIGHT = (0.35, 2.4, -0.45)  # centre of the light, facing down
+LIGHT_HALF = 0.02
+LIGHT_L = 12000.0  # about 60 W from a 4 cm square
 RES = (320, 240)
 RADIUS = 0.01  # initial gather radius: 0.5 % of the pool
 PHOTONS = 2000000
@@ -73,7 +76,8 @@ w("# through it; the crests (summed curvature up to %.1f per m) focus it into a 
   % curv)
 w("# network of caustics on the floor and the walls, which the camera sees through the")
 w("# water: light -> water -> floor -> water -> camera, which photon mapping renders, a path")
-w("# tracer only by chance and a light tracer not at all.")
+w("# tracer only by chance and a light tracer not at all. The light's reflections in the")
+w("# waves (glints) are found by camera paths alone, every integrator's rare, bright samples.")
 w("# Render: prism render scenes/water-caustic.pbrt -o water-caustic.png")
 w("#   (SPPM: %d iterations of %d photons, about a minute on 2 cores)." % (ITERS, PHOTONS))
 w("LookAt 0 2.7 1.4  0 0.0 -0.35  0 1 0")

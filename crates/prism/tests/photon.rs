@@ -375,13 +375,13 @@ AttributeEnd
 /// What the photon integrators refuse, with the location of the offending directive.
 #[test]
 fn photon_integrators_report_what_they_cannot_render() {
-    let grid = r#"MakeNamedMedium "smoke" "string type" "uniformgrid" "integer nx" 1 "integer ny" 1 "integer nz" 1 "float density" [1]
+    let grid = r#"MakeNamedMedium "smoke" "string type" "rgbgrid" "integer nx" 1 "integer ny" 1 "integer nz" 1 "rgb sigma_s" [1 1 1]
 MediumInterface "" "smoke"
 Integrator "sppm"
 WorldBegin
 LightSource "point"
 "#;
-    assert_error_at(grid, "Integrator", &["sppm", "homogeneous media"]);
+    assert_error_at(grid, "Integrator", &["sppm", "rgbgrid"]);
     let spectral = "Film \"spectral\"\nIntegrator \"photonmap\"\nWorldBegin\nLightSource \"point\"\n";
     assert_error_at(spectral, "Integrator", &["photonmap", "spectral film"]);
     let moving = "Integrator \"sppm\"\nWorldBegin\nActiveTransform EndTime\nTranslate 1 0 0\nActiveTransform All\nLightSource \"point\"\n";
@@ -612,4 +612,68 @@ AttributeEnd
         assert!((im - 32).abs() <= 1, "{l} nm: column {im}");
     }
     assert!((row_of(y450) - row_of(y650)).abs() > 15.0);
+}
+
+/// A density grid (a smoke plume over a ground plane, under an area light and a sky):
+/// SPPM, whose camera rays integrate the grid's density numerically, agrees with the
+/// volumetric path tracer in mean luminance over the image (within 2 %) and over its
+/// lower half, the plume and its shadow (within 4 %). Noise, measured over five seeds:
+/// one SPPM render's means vary by 0.75 % (image) and 1.7 % (lower half), one volpath
+/// render's by 0.25 % and 0.4 %; the test averages four SPPM seeds, so the tolerances
+/// are four combined standard deviations (0.45 % and 0.94 %).
+#[test]
+fn sppm_renders_a_density_grid_as_volpath_does() {
+    let smoke = |integrator: &str, spp: u32| {
+        format!(
+            r#"LookAt 0.2 1.1 4.6  0 0.8 0  0 1 0
+Camera "perspective" "float fov" 38
+Film "rgb" "integer xresolution" 40 "integer yresolution" 32
+Sampler "independent" "integer pixelsamples" {spp}
+Integrator {integrator}
+WorldBegin
+LightSource "infinite" "rgb L" [ 0.10 0.12 0.16 ]
+AttributeBegin
+  AreaLightSource "diffuse" "blackbody L" [ 4500 ] "float scale" 14
+  Translate -3.2 2.6 1.2
+  Rotate 60 0 0 1
+  Shape "trianglemesh" "integer indices" [ 0 1 2 0 2 3 ] "point3 P" [ -0.6 0 -0.6  0.6 0 -0.6  0.6 0 0.6  -0.6 0 0.6 ]
+AttributeEnd
+Material "diffuse" "rgb reflectance" [ 0.55 0.55 0.52 ]
+Shape "trianglemesh" "integer indices" [ 0 1 2 0 2 3 ] "point3 P" [ -8 0 -8  -8 0 8  8 0 8  8 0 -8 ]
+MakeNamedMedium "smoke" "string type" "uniformgrid" "integer nx" 2 "integer ny" 3 "integer nz" 2
+  "point3 p0" [ -0.5 0 -0.5 ] "point3 p1" [ 0.5 1.8 0.5 ]
+  "float density" [ 0.2 1 1 0.3  2 0.5 0.8 1.5  1 1 0.1 0.7 ]
+  "rgb sigma_a" [ 0.5 0.5 0.5 ] "rgb sigma_s" [ 4 4 4 ] "float g" 0.3
+AttributeBegin
+  MediumInterface "smoke" ""
+  Material "interface"
+  Translate 0 0.9 0
+  Scale 0.5 0.9 0.5
+  Shape "trianglemesh" "integer indices" [ 0 2 1 0 3 2  4 5 6 4 6 7  0 1 5 0 5 4  2 3 7 2 7 6  1 2 6 1 6 5  0 4 7 0 7 3 ]
+    "point3 P" [ -1 -1 -1  1 -1 -1  1 1 -1  -1 1 -1  -1 -1 1  1 -1 1  1 1 1  -1 1 1 ]
+AttributeEnd
+"#
+        )
+    };
+    let mean = |film: &prism::film::Film, rows: std::ops::Range<usize>| {
+        let rgb = film.to_rgb(1.0);
+        let px: Vec<f64> = rows
+            .flat_map(|y| (0..40).map(move |x| y * 40 + x))
+            .map(|i| luminance(rgb[i]) as f64)
+            .collect();
+        px.iter().sum::<f64>() / px.len() as f64
+    };
+    let sppm = scene(&smoke(
+        r#""sppm" "integer maxdepth" 8 "integer photonsperiteration" 200000 "float radius" 0.03"#,
+        32,
+    ));
+    let vol = scene(&smoke(r#""volpath" "integer maxdepth" 8"#, 256));
+    let runs: Vec<prism::film::Film> = (1..5).map(|seed| render_seeded(&sppm, seed)).collect();
+    let b = render_seeded(&vol, 1);
+    for (what, rows, tol) in [("image", 0..32, 0.02), ("lower half", 16..32, 0.04)] {
+        let ma = runs.iter().map(|a| mean(a, rows.clone())).sum::<f64>() / runs.len() as f64;
+        let mb = mean(&b, rows);
+        eprintln!("{what}: sppm {ma:.5}, volpath {mb:.5}, ratio {:.4}", ma / mb);
+        assert!((ma / mb - 1.0).abs() < tol, "{what}: sppm {ma}, volpath {mb}");
+    }
 }

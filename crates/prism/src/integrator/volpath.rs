@@ -173,7 +173,7 @@ pub fn li(
                             beta,
                             r_u,
                             depth < max_depth,
-                            true,
+                            (true, true),
                             lambda,
                             sampler,
                             rays,
@@ -329,7 +329,7 @@ pub fn li(
                 beta,
                 r_u,
                 depth < max_depth,
-                true,
+                (true, true),
                 lambda,
                 sampler,
                 rays,
@@ -393,7 +393,8 @@ pub fn li(
 ///
 /// With `volume_mis` false a volume light's sample takes the full weight: for callers
 /// whose paths never count a medium's emission themselves (photon mapping's camera
-/// paths).
+/// paths); with `surface_mis` false every light sample does (callers that do not count
+/// emission found by BSDF sampling).
 #[inline]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn sample_ld(
@@ -404,7 +405,7 @@ pub(crate) fn sample_ld(
     beta: SampledSpectrum,
     r_p: SampledSpectrum,
     volume_ok: bool,
-    volume_mis: bool,
+    (surface_mis, volume_mis): (bool, bool),
     lambda: &SampledWavelengths,
     sampler: &mut Sampler,
     rays: &mut RayCounter,
@@ -439,7 +440,8 @@ pub(crate) fn sample_ld(
         // Emission beyond the last bounce is not counted by paths either.
         Some(_) if !volume_ok => return SampledSpectrum::ZERO,
         Some(vl) => sample_volume_light(scene, vl, p_ref, [u.x, u.y, sampler.get_1d()], lambda),
-        None => light.sample_li(&scene.shapes, p_ref, n_ref, u, lambda, true, time),
+        // Without BSDF sampling beside it, light sampling must cover every direction.
+        None => light.sample_li(&scene.shapes, p_ref, n_ref, u, lambda, surface_mis, time),
     };
     let Some(ls) = ls else {
         return SampledSpectrum::ZERO;
@@ -571,7 +573,11 @@ pub(crate) fn sample_ld(
         seg_start = s.hit.p;
     }
 
-    let mut r_u = r_u * r_p * scatter_pdf;
+    let mut r_u = if surface_mis {
+        r_u * r_p * scatter_pdf
+    } else {
+        SampledSpectrum::ZERO
+    };
     if let Some(vl) = volume {
         // The point emits only if the shadow ray arrives in the light's medium; paths
         // would find it there at a tentative collision, of density sigma_maj.

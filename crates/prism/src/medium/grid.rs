@@ -125,6 +125,18 @@ pub struct DensityMediumDesc {
 }
 
 impl DensityMedium {
+    /// The extinction per unit density at `lambda`: sigma_t(p) = density(p) times it.
+    #[inline]
+    pub fn extinction_per_density(&self, lambda: &SampledWavelengths) -> SampledSpectrum {
+        (self.sigma_a.sample(lambda) + self.sigma_s.sample(lambda)) * self.sigma_scale
+    }
+
+    /// The density at the world point `p`.
+    #[inline]
+    pub fn density_at(&self, p: Vec3) -> f32 {
+        self.density.at(self.medium_from_world.point(p))
+    }
+
     pub fn new(d: DensityMediumDesc) -> Self {
         let (bounds, majorant) = match &d.density {
             Density::Grid(g) => (

@@ -178,6 +178,30 @@ impl Medium {
     }
 }
 
+impl Medium {
+    /// The extinction per unit density at `lambda`, for the media whose extinction is a
+    /// density times a spectrum, sigma_t(p, lambda) = `density_at(p)` times this: the
+    /// homogeneous media (density 1) and the density grids; None for RGB grids, whose
+    /// spectrum varies from voxel to voxel.
+    #[inline]
+    pub fn extinction_per_density(&self, lambda: &SampledWavelengths) -> Option<SampledSpectrum> {
+        match self {
+            Medium::Homogeneous(_) | Medium::Sampled(_) => self.uniform_extinction(lambda),
+            Medium::Density(m) => Some(m.extinction_per_density(lambda)),
+            Medium::Rgb(_) => None,
+        }
+    }
+
+    /// The density factor of `extinction_per_density` at `p` (1 in a homogeneous medium).
+    #[inline]
+    pub fn density_at(&self, p: Vec3) -> f32 {
+        match self {
+            Medium::Density(m) => m.density_at(p),
+            _ => 1.0,
+        }
+    }
+}
+
 /// The majorant iterator of any [`Medium`].
 pub enum Majorants<'a> {
     Homogeneous(<HomogeneousMedium as MediumModel>::Majorants<'a>),

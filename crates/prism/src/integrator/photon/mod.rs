@@ -48,7 +48,9 @@ pub struct Photon {
     pub depth: u16,
     /// The medium it was in (vacuum for surface photons).
     pub medium: MediumId,
-    /// A volume photon's extinction there at its wavelength (what the beam estimate's
-    /// transmittance in a homogeneous medium needs); 0 for surface photons.
+    /// A volume photon's medium's extinction per unit density at its wavelength
+    /// (`Medium::extinction_per_density`): the beam estimate's transmittance is
+    /// exp(-sigma_t D) for the optical depth D of density along the camera ray; 0 for
+    /// surface photons.
     pub sigma_t: f32,
 }

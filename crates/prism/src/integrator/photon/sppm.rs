@@ -336,15 +336,16 @@ fn gather(
         let Some(m) = scene.medium(seg.medium) else {
             continue;
         };
-        // A homogeneous medium's phase function is the same everywhere and at every
-        // wavelength; its extinction at each photon's wavelength came with the photon.
+        // The media photons are gathered in have one phase function everywhere and at
+        // every wavelength; their extinction per unit density at each photon's
+        // wavelength came with the photon.
         let phase = m.properties(seg.o, &single(550.0)).phase;
         let wo = -seg.d;
         vmap.for_each_near_segment(seg.o, seg.d, seg.len, vol_radius as f32, |ph, t| {
             if ph.depth as u32 > seg.budget || ph.medium != seg.medium {
                 return;
             }
-            let tr = (-ph.sigma_t * t).exp();
+            let tr = (-ph.sigma_t * seg.depth.at(t)).exp();
             let v = (seg.weight.at(ph.lambda) * tr * phase.p(wo, -ph.d) * ph.power) as f64;
             if v != 0.0 {
                 let rgb = wavelength_to_linear_srgb(ph.lambda);

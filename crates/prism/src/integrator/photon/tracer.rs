@@ -201,6 +201,7 @@ pub fn trace(
         let hit = scene.intersect_deferred(&ray, bound);
         if let Some((m, u, _)) = walk {
             let t_max = hit.as_ref().map_or(f32::INFINITY, |h| h.hit.t);
+            let sigma_t0 = m.extinction_per_density(&wl).map_or(0.0, |s| s[0]);
             let mut event = None;
             let mut walk_rng = SplitMix64::new(rng.next_u64());
             sample_t_maj(m, ray.o, ray.d, t_max, u, &mut walk_rng, &wl, |c, r| {
@@ -213,7 +214,7 @@ pub fn trace(
                     event = Some(None);
                     false
                 } else if um < p_absorb + p_scatter {
-                    event = Some(Some((c.p, mp.phase, mp.sigma_a[0] + mp.sigma_s[0])));
+                    event = Some(Some((c.p, mp.phase, sigma_t0)));
                     false
                 } else {
                     true

@@ -23,7 +23,8 @@ use crate::geometry::Ray;
 use crate::integrator::volpath::{medium_at, sample_ld, Scatter};
 use crate::integrator::RayCounter;
 use crate::material::{Bsdf, Material, MaterialEvalContext, TransportMode};
-use crate::medium::{MediumId, MediumModel};
+use crate::medium::{Medium, MediumId, MediumModel};
+use crate::sampling::rng::hash_float;
 use crate::render::{camera_ray, film_position};
 use crate::film::FilterSampler;
 use crate::sampling::Sampler;
@@ -92,7 +93,118 @@ pub struct CameraSegment {
     pub weight: ChainWeight,
     /// Most scattering events a photon may have had before it (D - 1 - s).
     pub budget: u32,
+    /// The density integrated along the stretch.
+    pub depth: OpticalDepth,
 }
+
+/// The density integrated along a camera ray's stretch of medium, D(t): the
+/// transmittance to distance t at a wavelength is exp(-sigma_t0 D(t)), sigma_t0 the
+/// medium's extinction per unit density there. A homogeneous medium's is t itself; a
+/// density grid's is integrated numerically, by the midpoint rule with a jittered offset
+/// at four steps per cell of its majorant grid (the cells pbrt-v4's DDA walks, 16^3 or
+/// 64^3 over the grid): the only approximation the camera side makes in media.
+#[derive(Clone, Debug, PartialEq)]
+pub enum OpticalDepth {
+    Linear(f32),
+    /// (t, D(t)) at the ends of the steps, t increasing; linear in between.
+    Table(Vec<(f32, f32)>),
+}
+
+/// Quadrature steps per majorant segment.
+const STEPS_PER_CELL: usize = 4;
+
+impl OpticalDepth {
+    /// The optical depth of `m` along `ray` up to `len`, and the emitted radiance that
+    /// reaches the ray's origin from the stretch (the integral of T sigma_a Le) at the
+    /// path's wavelengths.
+    fn march(
+        m: &Medium,
+        ray: &Ray,
+        len: f32,
+        jitter: f32,
+        lambda: &SampledWavelengths,
+        sigma_t0: SampledSpectrum,
+    ) -> (OpticalDepth, SampledSpectrum) {
+        let emissive = m.is_emissive();
+        if m.uniform_extinction(lambda).is_some() {
+            let mut emitted = SampledSpectrum::ZERO;
+            if emissive {
+                // The integral of T sigma_a Le over the stretch, in closed form.
+                let mp = m.properties(ray.o, lambda);
+                let tr = crate::medium::transmittance(sigma_t0, len);
+                let k = (SampledSpectrum::ONE - tr).safe_div(sigma_t0);
+                let k = SampledSpectrum(glam::Vec4::select(
+                    sigma_t0.0.cmpeq(glam::Vec4::ZERO),
+                    glam::Vec4::splat(len),
+                    k.0,
+                ));
+                emitted = mp.sigma_a * mp.le * k;
+            }
+            return (OpticalDepth::Linear(len), emitted);
+        }
+        let mut table = vec![(0.0f32, 0.0f32)];
+        let mut acc = 0.0f32;
+        let mut emitted = SampledSpectrum::ZERO;
+        for seg in m.majorants(ray.o, ray.d, len, lambda) {
+            let (a, b) = (seg.t_min.max(0.0), seg.t_max.min(len));
+            if !(b > a) {
+                continue;
+            }
+            table.push((a, acc));
+            if seg.sigma_maj.max_component() <= 0.0 {
+                table.push((b, acc));
+                continue;
+            }
+            let h = (b - a) / STEPS_PER_CELL as f32;
+            for k in 0..STEPS_PER_CELL {
+                let t = a + (k as f32 + jitter) * h;
+                let p = ray.o + ray.d * t;
+                let d = m.density_at(p) * h;
+                if emissive {
+                    let mp = m.properties(p, lambda);
+                    let tr = crate::medium::transmittance(sigma_t0, acc + 0.5 * d);
+                    emitted += tr * mp.sigma_a * mp.le * h;
+                }
+                acc += d;
+                table.push((a + (k + 1) as f32 * h, acc));
+            }
+        }
+        (OpticalDepth::Table(table), emitted)
+    }
+
+    /// D(t).
+    #[inline]
+    pub fn at(&self, t: f32) -> f32 {
+        match self {
+            OpticalDepth::Linear(len) => t.clamp(0.0, *len),
+            OpticalDepth::Table(v) => {
+                let i = v.partition_point(|p| p.0 < t);
+                if i == 0 {
+                    return 0.0;
+                }
+                if i == v.len() {
+                    return v[v.len() - 1].1;
+                }
+                let ((t0, d0), (t1, d1)) = (v[i - 1], v[i]);
+                if t1 > t0 {
+                    d0 + (d1 - d0) * (t - t0) / (t1 - t0)
+                } else {
+                    d1
+                }
+            }
+        }
+    }
+
+    /// D over the whole stretch.
+    #[inline]
+    pub fn total(&self) -> f32 {
+        match self {
+            OpticalDepth::Linear(len) => *len,
+            OpticalDepth::Table(v) => v.last().map_or(0.0, |p| p.1),
+        }
+    }
+}
+
 
 /// What one camera path found.
 #[derive(Clone, Debug, Default)]
@@ -123,7 +235,8 @@ enum Step {
     },
     Medium {
         medium: MediumId,
-        len: f32,
+        /// Optical depth in units of density (`OpticalDepth::total`).
+        depth: f32,
     },
 }
 
@@ -163,6 +276,10 @@ pub fn camera_path(
     // Transmittance since the last scattering vertex, for the MIS weight of emission
     // the path finds (its light-sampling partner took it along the shadow ray).
     let mut tr_since = SampledSpectrum::ONE;
+    // With grid media the light samples' MIS weights involve ratio tracking's
+    // probabilities, which BSDF-found emission cannot reproduce: light sampling then
+    // takes the direct light alone.
+    let closed_form = scene.media.iter().all(|m| matches!(m, Medium::Homogeneous(_)));
     let weight_of = |beta: SampledSpectrum, steps: &[Step], lambda: &SampledWavelengths| {
         if lambda.secondary_terminated() {
             return None;
@@ -176,10 +293,18 @@ pub fn camera_path(
         let t_hit = hit.as_ref().map_or(f32::INFINITY, |h| h.t);
         if let Some(m) = medium_at(scene, medium, &lambda, &mut slot) {
             // Camera paths do not scatter in media: the volume photons bring all the
-            // in-scattered light (the builder admits homogeneous media only).
-            let Some(sigma_t) = m.uniform_extinction(&lambda) else {
+            // in-scattered light. The builder admits the media whose extinction is a
+            // density times a spectrum.
+            let Some(sigma_t0) = m.extinction_per_density(&lambda) else {
                 break;
             };
+            let jitter = hash_float(&[
+                ray.o.x.to_bits() as u64,
+                ray.o.y.to_bits() as u64,
+                ray.d.z.to_bits() as u64,
+            ]);
+            let (depth, emitted) = OpticalDepth::march(m, &ray, t_hit, jitter, &lambda, sigma_t0);
+            let total = depth.total();
             if s < max_depth {
                 if let Some(weight) = weight_of(beta, &steps, &lambda) {
                     out.segments.push(CameraSegment {
@@ -189,30 +314,26 @@ pub fn camera_path(
                         medium,
                         weight,
                         budget: max_depth - 1 - s,
+                        depth,
                     });
                 }
             }
-            let tr = crate::medium::transmittance(sigma_t, t_hit);
-            if m.is_emissive() {
-                let mp = m.properties(ray.o, &lambda);
-                // The integral of T sigma_a Le over the stretch, in closed form.
-                let k = (SampledSpectrum::ONE - tr).safe_div(sigma_t);
-                let k = SampledSpectrum(glam::Vec4::select(
-                    sigma_t.0.cmpeq(glam::Vec4::ZERO),
-                    glam::Vec4::splat(t_hit),
-                    k.0,
-                ));
-                ld += beta * mp.sigma_a * mp.le * k;
-            }
+            ld += beta * emitted;
+            let tr = crate::medium::transmittance(sigma_t0, total);
             beta *= tr;
             tr_since *= tr;
-            steps.push(Step::Medium { medium, len: t_hit });
+            steps.push(Step::Medium {
+                medium,
+                depth: total,
+            });
             if beta.is_zero() || !beta.is_finite() {
                 break;
             }
         }
         let Some(si) = &hit else {
-            ld += beta * escaped(scene, ray.d, &lambda, prev_specular, prev_pdf, tr_since);
+            if prev_specular || closed_form {
+                ld += beta * escaped(scene, ray.d, &lambda, prev_specular, prev_pdf, tr_since);
+            }
             break;
         };
         if let Some(li) = si.area_light {
@@ -221,6 +342,8 @@ pub fn camera_path(
             if !le.is_zero() {
                 let w = if prev_specular {
                     1.0
+                } else if !closed_form {
+                    0.0
                 } else {
                     let p_l = scene.light_sampler.pmf(li as usize)
                         * light.pdf_li(&scene.shapes, prev.0, prev.1, si.hit.p, si.hit.n, ray.time);
@@ -275,7 +398,7 @@ pub fn camera_path(
                 beta,
                 SampledSpectrum::ONE,
                 true,
-                false,
+                (closed_form, false),
                 &lambda,
                 sampler,
                 rays,
@@ -287,7 +410,7 @@ pub fn camera_path(
         if flags.is_diffuse() {
             // The gather point; the BSDF sample only finds emission for the MIS pair
             // of the light sample above.
-            if let Some((bs, cos)) = bs.as_ref().filter(|_| !direct_photons) {
+            if let Some((bs, cos)) = bs.as_ref().filter(|_| !direct_photons && closed_form) {
                 let beta_b = beta * bs.f * (*cos / bs.pdf);
                 let pdf_b = if bs.pdf_is_proportional {
                     bsdf.pdf_with_local_wo(wo, bs.wi, TransportMode::Radiance)
@@ -517,9 +640,9 @@ fn chain_weight(
                     }
                     w *= bs.f * (cos / bs.pdf);
                 }
-                Step::Medium { medium, len } => {
+                Step::Medium { medium, depth } => {
                     let m = medium_at(scene, medium, &wl, &mut slot)?;
-                    w *= crate::medium::transmittance(m.uniform_extinction(&wl)?, len);
+                    w *= crate::medium::transmittance(m.extinction_per_density(&wl)?, depth);
                 }
             }
         }

@@ -529,7 +529,8 @@ impl Builder {
     }
 
     /// What the photon integrators need of a scene: lights that emit photons, media
-    /// the camera paths can cross in closed form (homogeneous), an RGB film.
+    /// whose extinction is a density times a spectrum (homogeneous and density grids),
+    /// an RGB film.
     fn check_photon_scene(&self, name: &str, loc: &Loc, spectral: bool) -> SceneResult<()> {
         let why = if spectral {
             Some("Film \"rgb\" (the spectral film is not supported)".to_owned())
@@ -545,8 +546,8 @@ impl Builder {
         } else {
             self.media
                 .iter()
-                .find(|m| !matches!(m, crate::medium::Medium::Homogeneous(_)))
-                .map(|_| "homogeneous media only (grid media are not supported yet)".to_owned())
+                .find(|m| matches!(m, crate::medium::Medium::Rgb(_)))
+                .map(|_| "homogeneous and density-grid media (\"rgbgrid\" is not supported yet)".to_owned())
         };
         match why {
             Some(why) => Err(SceneError::at(loc, format!("Integrator \"{name}\" needs {why}"))),
