@@ -77,12 +77,13 @@ fn disk_irradiance(i_y: f64, x: f64, r: f64) -> f64 {
 /// light's irradiance I cos(theta) / d^2 (averaged over the same disk) within 2 %, at
 /// the foot of the light and 0.5 and 1 away. Standard error: the photons' powers are
 /// summed with their luminance weights, which vary with their wavelengths: its
-/// relative standard error is sqrt(sum v^2) / sum v over the photons found, below
-/// 0.5 % (checked), so 2 % is over four of them.
+/// relative standard error is sqrt(sum v^2) / sum v over the photon paths found (the
+/// four photons of a path are one sample), below 0.5 % (checked), so 2 % is over four
+/// of them.
 #[test]
 fn photon_irradiance_under_a_point_light() {
     let scene = scene(&point_over_plane(""));
-    let n = 16_000_000;
+    let n = 8_000_000;
     let photons = surface_photons(&scene, n, 1);
     // The photons that land are those sent into the plane's solid angle,
     // 4 atan(a^2 / (h sqrt(h^2 + 2 a^2))) for a square of half-size a = 20 at h = 1.
@@ -99,7 +100,10 @@ fn photon_irradiance_under_a_point_light() {
     for x in [0.0f32, 0.5, 1.0] {
         let (mut sum, mut sum2, mut k) = (0.0f64, 0.0f64, 0usize);
         tree.for_each_in_ball(glam::Vec3::new(x, 0.0, 0.0), r, |ph| {
-            let v = (ph.power * y.eval(ph.lambda)) as f64;
+            // The four photons of a path together: one sample of the estimator.
+            let v: f64 = (0..4)
+                .map(|i| (ph.power[i] * y.eval(ph.lambda[i])) as f64)
+                .sum();
             sum += v;
             sum2 += v * v;
             k += 1;
@@ -314,7 +318,8 @@ fn compare(img: &[[f32; 3]], reference: &[[f32; 3]]) -> (f64, f64) {
 /// SPPM converges to Mitsuba 3's 4096-spp references of the peer Cornell box and its
 /// fog-filled form: after 64 iterations of 100,000 photons the mean luminance is within
 /// 1 %, and on the Cornell box the relMSE falls by more than half from 16 to 64
-/// iterations (measured: 0.0196 to 0.0078, a rate of N^-0.66; SPPM's is N^-2/3).
+/// iterations (measured: 0.0075 to 0.0020, a rate of N^-0.95 while the noise still
+/// dominates the radius's bias; SPPM's asymptotic rate is N^-2/3).
 #[test]
 fn sppm_converges_to_the_peer_references() {
     let Some((c16, reference)) = peer_sppm("cornell", 16) else {

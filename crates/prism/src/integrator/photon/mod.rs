@@ -1,8 +1,9 @@
 //! Photon mapping, spectral: the "wavelength light map". Photons leave the lights in
 //! proportion to their power, each with one wavelength drawn from its light's spectral
-//! power distribution (`light::EmissionWavelengths`), and are traced with the BSDFs and
-//! phase functions at that wavelength, so dispersive glass fans white light into a
-//! rainbow and a sodium lamp's photons carry its lines. They are stored where they
+//! power distribution (`light::EmissionWavelengths`; four photons of stratified
+//! wavelengths share a path while their wavelengths agree on it, `tracer.rs`), and are
+//! traced with the BSDFs and phase functions at their wavelength, so dispersive glass
+//! fans white light into a rainbow and a sodium lamp's photons carry its lines. They are stored where they
 //! land on non-specular surfaces (a surface map) and where they scatter in media (a
 //! volume map), and camera paths estimate radiance from the photons near them.
 //!
@@ -31,26 +32,29 @@ pub mod tree;
 pub mod visible;
 
 use crate::medium::MediumId;
+use crate::spectrum::SampledSpectrum;
 use glam::Vec3;
 
-/// A stored photon: where it is, where it was going, its wavelength and power.
+/// Four stored photons that share a path (`tracer.rs`): where they are, where they
+/// were going, their wavelengths and powers.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Photon {
     pub p: Vec3,
     /// Unit direction of travel (the incident direction is `-d`).
     pub d: Vec3,
-    /// Wavelength, nm.
-    pub lambda: f32,
-    /// Power at `lambda`, already divided by every sampling density (light choice,
-    /// position, direction, wavelength); the estimate divides by the photon count.
-    pub power: f32,
+    /// The four wavelengths, nm.
+    pub lambda: [f32; 4],
+    /// Power at each wavelength, already divided by every sampling density (light
+    /// choice, position, direction, wavelength) and by four; the estimate divides by
+    /// the number of photon paths.
+    pub power: SampledSpectrum,
     /// Scattering events (surface or medium) on the photon's path before this one.
     pub depth: u16,
     /// The medium it was in (vacuum for surface photons).
     pub medium: MediumId,
-    /// A volume photon's medium's extinction per unit density at its wavelength
+    /// A volume photon's medium's extinction per unit density at each wavelength
     /// (`Medium::extinction_per_density`): the beam estimate's transmittance is
-    /// exp(-sigma_t D) for the optical depth D of density along the camera ray; 0 for
+    /// exp(-sigma_t D) for the optical depth D of density along the camera ray; zero for
     /// surface photons.
-    pub sigma_t: f32,
+    pub sigma_t: SampledSpectrum,
 }

@@ -7,8 +7,9 @@
 //!
 //! - at a pixel's surface point, the photons within its radius r: each adds
 //!   W(lambda) f(wo, wi; lambda) Phi to the pixel's flux, at the photon's own
-//!   wavelength lambda (the BSDF built there at that wavelength, W the camera path's
-//!   throughput), converted to linear sRGB by the colour matching functions. The
+//!   wavelength lambda (the BSDF built there at the four wavelengths of the photons
+//!   that share a path, W the camera path's throughput), converted to linear sRGB by
+//!   the colour matching functions. The
 //!   radius then shrinks with the photons found, pbrt-v4's update with alpha = 2/3:
 //!   N' = N + alpha M, r' = r sqrt(N' / (N + M)), tau' = (tau + Phi) r'^2 / r^2; the
 //!   pixel's radiance is tau / (N_p pi r^2) for N_p photons emitted in all.
@@ -23,9 +24,9 @@
 //! "photonmap" is the same estimator with one photon map: a single photon pass of
 //! `photons` photons, gathered at a fixed radius by every camera sample.
 
-use super::tracer::{single, trace, PhotonSources, Store};
+use super::tracer::{lanes, trace, PhotonSources, Store};
 use super::tree::PhotonTree;
-use super::visible::{camera_path, CameraPath};
+use super::visible::{camera_path, CameraPath, ChainWeight};
 use super::Photon;
 use crate::film::{Film, FilterSampler};
 use crate::integrator::RayCounter;
@@ -36,6 +37,7 @@ use crate::sampling::rng::{hash, SplitMix64};
 use crate::sampling::Sampler;
 use crate::scene::Scene;
 use crate::spectrum::color::wavelength_to_linear_srgb;
+use crate::spectrum::SampledSpectrum;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::Instant;
@@ -316,20 +318,14 @@ fn gather(
             if depth < min_depth || depth > vp.budget {
                 return;
             }
-            let wl = single(ph.lambda);
-            let Some(bxdf) = resolved.bxdf(&vp.ctx, &wl) else {
+            // The BSDF at the photons' own wavelengths, one evaluation for all four.
+            let Some(bxdf) = resolved.bxdf(&vp.ctx, &lanes(ph.lambda)) else {
                 return;
             };
             let bsdf = Bsdf::new(vp.ns, vp.dpdu, &bxdf);
-            let f = bsdf.f(vp.wo, -ph.d, TransportMode::Radiance)[0];
-            let v = (f * vp.weight.at(ph.lambda) * ph.power) as f64;
+            let f = bsdf.f(vp.wo, -ph.d, TransportMode::Radiance);
             g.m += 1;
-            if v != 0.0 {
-                let rgb = wavelength_to_linear_srgb(ph.lambda);
-                for c in 0..3 {
-                    g.phi[c] += v * rgb[c] as f64;
-                }
-            }
+            add_photons(&mut g.phi, &vp.weight, ph, f * ph.power);
         });
     }
     for seg in &path.segments {
@@ -339,23 +335,33 @@ fn gather(
         // The media photons are gathered in have one phase function everywhere and at
         // every wavelength; their extinction per unit density at each photon's
         // wavelength came with the photon.
-        let phase = m.properties(seg.o, &single(550.0)).phase;
+        let phase = m.properties(seg.o, &lanes([550.0; 4])).phase;
         let wo = -seg.d;
         vmap.for_each_near_segment(seg.o, seg.d, seg.len, vol_radius as f32, |ph, t| {
             if ph.depth as u32 > seg.budget || ph.medium != seg.medium {
                 return;
             }
-            let tr = (-ph.sigma_t * seg.depth.at(t)).exp();
-            let v = (seg.weight.at(ph.lambda) * tr * phase.p(wo, -ph.d) * ph.power) as f64;
-            if v != 0.0 {
-                let rgb = wavelength_to_linear_srgb(ph.lambda);
-                for c in 0..3 {
-                    g.vol[c] += v * rgb[c] as f64;
-                }
-            }
+            let tr = crate::medium::transmittance(ph.sigma_t, seg.depth.at(t));
+            let v = tr * ph.power * phase.p(wo, -ph.d);
+            add_photons(&mut g.vol, &seg.weight, ph, v);
         });
     }
     g
+}
+
+/// Adds the four photons' values `v` (at their wavelengths, before the camera path's
+/// throughput) to `sum` as linear sRGB.
+#[inline]
+fn add_photons(sum: &mut [f64; 3], weight: &ChainWeight, ph: &Photon, v: SampledSpectrum) {
+    for k in 0..4 {
+        let x = v[k] * weight.at(ph.lambda[k]);
+        if x != 0.0 {
+            let rgb = wavelength_to_linear_srgb(ph.lambda[k]);
+            for c in 0..3 {
+                sum[c] += (x * rgb[c]) as f64;
+            }
+        }
+    }
 }
 
 /// Traces `count` photons of iteration `iter` in parallel chunks, each photon's

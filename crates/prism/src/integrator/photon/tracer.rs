@@ -1,17 +1,25 @@
-//! Photon emission and the photon walk, at one wavelength per photon.
+//! Photon emission and the photon walk: four photons share each path.
 //!
-//! A photon starts at a light chosen by power (`Scene::light_sampler`), with a
-//! wavelength drawn from that light's spectral power (`EmissionWavelengths`) and a ray
-//! from `Light::sample_le` (point, spot, distant, area and infinite lights); emissive
-//! media emit from a point drawn from their volume-light distribution in a uniform
-//! direction. Its power is the light's emitted radiance times the cosine, divided by
-//! every density: light choice, position, direction and wavelength. In media it moves
-//! by delta tracking against the majorant (`medium::sample_t_maj`), which at a single
-//! wavelength is analog: absorbed, scattered or passed through with the probabilities
-//! sigma_a, sigma_s and sigma_n over sigma_maj, its power unchanged. At surfaces it
-//! follows the BSDF (importance transport) at its wavelength, and Russian roulette on
-//! the ratio of its power after and before each bounce keeps photons' powers even
-//! (pbrt-v4's SPPM photon pass).
+//! A photon path starts at a light chosen by power (`Scene::light_sampler`) with four
+//! wavelengths drawn from that light's spectral power (`EmissionWavelengths`) at the
+//! stratified quantiles u, u + 1/4, u + 1/2, u + 3/4 (Wilkie et al. 2014's hero
+//! wavelength, with the light's spectrum as the density), and a ray from
+//! `Light::sample_le` (point, spot, distant, area and infinite lights); emissive media
+//! emit from a point drawn from their volume-light distribution in a uniform direction.
+//! Each lane is a photon of one wavelength whose power is the light's emitted radiance
+//! times the cosine, divided by every density (light choice, position, direction, its
+//! wavelength) and by four. The first lane (the hero) makes every sampling decision;
+//! the others follow its path weighted by the ratio of their densities to the hero's,
+//! which is one where the decision does not depend on wavelength (grey media, clear
+//! glass, BSDF lobes), so the four share a path at no extra cost. A dispersive specular
+//! interface sends each wavelength its own way: there the other lanes end and the hero
+//! goes on with four times its power (pbrt-v4's `TerminateSecondary`). In media the
+//! path moves by delta tracking against the hero's majorant (`medium::sample_t_maj`):
+//! absorbed, scattered or passed through with the hero's probabilities sigma_a,
+//! sigma_s and sigma_n over sigma_maj (analog for the hero), the other lanes weighted by
+//! their coefficients over the hero's. At surfaces it follows the BSDF (importance
+//! transport), and Russian roulette on the ratio of its largest power after and before
+//! each bounce keeps photons' powers even (pbrt-v4's SPPM photon pass).
 
 use super::Photon;
 use crate::geometry::ray::offset_ray_origin;
@@ -39,12 +47,14 @@ pub struct PhotonSources {
     wavelengths: Vec<EmissionWavelengths>,
 }
 
-/// A photon leaving its light.
+/// A photon path leaving its light.
 #[derive(Clone, Copy, Debug)]
 pub struct Emitted {
     pub ray: Ray,
-    pub lambda: f32,
-    pub power: f32,
+    /// The four photons' wavelengths (nm).
+    pub lambda: [f32; 4],
+    /// Their powers (see the module documentation).
+    pub power: SampledSpectrum,
     /// The medium the ray starts in.
     pub medium: MediumId,
 }
@@ -89,11 +99,16 @@ impl PhotonSources {
         let u_dir = Vec2::from(rng.uniform2());
         let (li, pmf) = scene.light_sampler.sample(u_light)?;
         let light = &scene.lights[li];
-        let (lambda, pdf_lambda) = self.wavelengths[li].sample(u_lambda);
-        if pdf_lambda <= 0.0 {
-            return None;
+        let mut lambda = [0.0f32; 4];
+        let mut pdf_lambda = [0.0f32; 4];
+        for k in 0..4 {
+            let mut u = u_lambda + k as f32 * 0.25;
+            if u >= 1.0 {
+                u -= 1.0;
+            }
+            (lambda[k], pdf_lambda[k]) = self.wavelengths[li].sample(u);
         }
-        let wl = single(lambda);
+        let wl = SampledWavelengths::from_parts(lambda, [1.0; 4]);
         let camera = &scene.camera;
         let time = camera.shutter_open + u_time * (camera.shutter_close - camera.shutter_open);
         let (ray, power, medium) = match light {
@@ -101,10 +116,9 @@ impl PhotonSources {
                 let s = vl.sample_point([u_pos.x, u_pos.y, u_dir.x])?;
                 let m = scene.medium(vl.medium)?;
                 let mp = m.properties(s.p, &wl);
-                let le = mp.sigma_a[0] * mp.le[0];
                 let d = sample_uniform_sphere(Vec2::new(u_dir.y, rng.uniform()));
                 let ray = Ray { o: s.p, d, time };
-                (ray, le / (s.pdf * uniform_sphere_pdf()), vl.medium)
+                (ray, mp.sigma_a * mp.le / (s.pdf * uniform_sphere_pdf()), vl.medium)
             }
             _ => {
                 let les = light.sample_le(&scene.shapes, u_pos, u_dir, &wl, time)?;
@@ -118,11 +132,11 @@ impl PhotonSources {
                     }
                     _ => scene.light_media.get(li).copied().unwrap_or_default(),
                 };
-                (les.ray, les.beta()[0], medium)
+                (les.ray, les.beta(), medium)
             }
         };
-        let power = power / (pmf * pdf_lambda);
-        (power > 0.0 && power.is_finite()).then_some(Emitted {
+        let power = power.safe_div(SampledSpectrum::new(pdf_lambda) * (4.0 * pmf));
+        (power.max_component() > 0.0 && power.is_finite()).then_some(Emitted {
             ray,
             lambda,
             power,
@@ -131,11 +145,11 @@ impl PhotonSources {
     }
 }
 
-/// The four lanes of a path at one wavelength (density 1: photons divide by their
-/// wavelength density themselves). Lane 0 is the photon's.
+/// A photon path's four wavelengths as a path's lanes (density 1: photons divide by
+/// their wavelength densities themselves).
 #[inline]
-pub fn single(lambda: f32) -> SampledWavelengths {
-    SampledWavelengths::from_parts([lambda; 4], [1.0; 4])
+pub fn lanes(lambda: [f32; 4]) -> SampledWavelengths {
+    SampledWavelengths::from_parts(lambda, [1.0; 4])
 }
 
 /// An emissive medium's spectral power, estimated from points of its volume-light
@@ -183,8 +197,7 @@ pub fn trace(
     mut sink: impl FnMut(Store, Photon),
 ) {
     let max_depth = max_depth.min(u16::MAX as u32);
-    let wl = single(e.lambda);
-    let mut lambda = wl;
+    let mut wl = lanes(e.lambda);
     let mut ray = e.ray;
     let mut power = e.power;
     let mut medium = e.medium;
@@ -201,10 +214,10 @@ pub fn trace(
         let hit = scene.intersect_deferred(&ray, bound);
         if let Some((m, u, _)) = walk {
             let t_max = hit.as_ref().map_or(f32::INFINITY, |h| h.hit.t);
-            let sigma_t0 = m.extinction_per_density(&wl).map_or(0.0, |s| s[0]);
+            let sigma_t0 = m.extinction_per_density(&wl).unwrap_or(SampledSpectrum::ZERO);
             let mut event = None;
             let mut walk_rng = SplitMix64::new(rng.next_u64());
-            sample_t_maj(m, ray.o, ray.d, t_max, u, &mut walk_rng, &wl, |c, r| {
+            let t_maj = sample_t_maj(m, ray.o, ray.d, t_max, u, &mut walk_rng, &wl, |c, r| {
                 let mp = &c.props;
                 let sigma_maj = c.sigma_maj[0];
                 let p_absorb = mp.sigma_a[0] / sigma_maj;
@@ -214,25 +227,36 @@ pub fn trace(
                     event = Some(None);
                     false
                 } else if um < p_absorb + p_scatter {
-                    event = Some(Some((c.p, mp.phase, sigma_t0)));
+                    power *= c.t_maj * mp.sigma_s / (c.t_maj[0] * mp.sigma_s[0]);
+                    event = Some(Some((c.p, mp.phase)));
                     false
                 } else {
-                    true
+                    let sigma_n = (c.sigma_maj - mp.sigma_a - mp.sigma_s).clamp_zero();
+                    let pdf = c.t_maj[0] * sigma_n[0];
+                    if pdf <= 0.0 {
+                        event = Some(None);
+                        return false;
+                    }
+                    power *= c.t_maj * sigma_n / pdf;
+                    power.max_component() > 0.0
                 }
             });
+            if !(power.max_component() > 0.0 && power.is_finite()) {
+                return;
+            }
             match event {
                 Some(None) => return,
-                Some(Some((p, phase, sigma_t))) => {
+                Some(Some((p, phase))) => {
                     sink(
                         Store::Volume,
                         Photon {
                             p,
                             d: ray.d,
-                            lambda: e.lambda,
+                            lambda: wl.lambda(),
                             power,
                             depth: depth as u16,
                             medium,
-                            sigma_t,
+                            sigma_t: sigma_t0,
                         },
                     );
                     depth += 1;
@@ -253,6 +277,7 @@ pub fn trace(
                     continue;
                 }
                 None => {
+                    power *= t_maj / t_maj[0];
                     // A homogeneous medium's walk ends at its bound; a surface may lie
                     // beyond it after a (round-off) null collision.
                     if hit.is_none() && bound.is_finite() {
@@ -268,11 +293,16 @@ pub fn trace(
         let si = &scene.interaction_at(&ray, &h);
         let ctx = MaterialEvalContext::new(si.hit.p, si.hit.n, si.hit.uv, si.wo);
         let material = scene.materials[si.material as usize].resolve(&ctx);
+        let alive = !wl.secondary_terminated();
         let bxdf = if matches!(material, Material::Interface) {
             None
         } else {
-            material.bxdf_for_path(&ctx, &mut lambda)
+            material.bxdf_for_path(&ctx, &mut wl)
         };
+        if alive && wl.secondary_terminated() {
+            // A dispersive interface: the hero alone goes on, for all four.
+            power = SampledSpectrum::new([4.0 * power[0], 0.0, 0.0, 0.0]);
+        }
         let Some(bxdf) = &bxdf else {
             crossings += 1;
             if crossings > MAX_CROSSINGS {
@@ -295,11 +325,11 @@ pub fn trace(
                 Photon {
                     p: si.hit.p,
                     d: ray.d,
-                    lambda: e.lambda,
+                    lambda: wl.lambda(),
                     power,
                     depth: depth as u16,
                     medium: MediumId::VACUUM,
-                    sigma_t: 0.0,
+                    sigma_t: SampledSpectrum::ZERO,
                 },
             );
         }
@@ -314,14 +344,14 @@ pub fn trace(
         else {
             return;
         };
-        let next = power * bs.f[0] * cos / bs.pdf;
+        let next = power * bs.f * (cos / bs.pdf);
         // Roulette on how much the bounce kept, so surviving photons keep their power.
-        let q = (1.0 - next / power).max(0.0);
+        let q = (1.0 - next.max_component() / power.max_component()).max(0.0);
         if rng.uniform() < q {
             return;
         }
         power = next / (1.0 - q);
-        if !(power > 0.0 && power.is_finite()) {
+        if !(power.max_component() > 0.0 && power.is_finite()) {
             return;
         }
         medium = si.media.medium_towards(si.hit.n, bs.wi, medium);

@@ -222,11 +222,11 @@ mod tests {
                 Photon {
                     p,
                     d: Vec3::Z,
-                    lambda: 500.0,
-                    power: i as f32,
+                    lambda: [500.0; 4],
+                    power: crate::spectrum::SampledSpectrum::splat(i as f32),
                     depth: 0,
                     medium: crate::medium::MediumId::VACUUM,
-                    sigma_t: 0.0,
+                    sigma_t: crate::spectrum::SampledSpectrum::ZERO,
                 }
             })
             .collect()
@@ -246,12 +246,12 @@ mod tests {
                 let p = Vec3::new(4.0 * a - 2.0, b, 0.2 * rng.uniform());
                 let r = 0.02 + 0.5 * rng.uniform();
                 let mut got = Vec::new();
-                tree.for_each_in_ball(p, r, |ph| got.push(ph.power as usize));
+                tree.for_each_in_ball(p, r, |ph| got.push(ph.power[0] as usize));
                 got.sort_unstable();
                 let mut want: Vec<usize> = all
                     .iter()
                     .filter(|ph| (ph.p - p).length_squared() <= r * r)
-                    .map(|ph| ph.power as usize)
+                    .map(|ph| ph.power[0] as usize)
                     .collect();
                 want.sort_unstable();
                 assert_eq!(got, want);
@@ -262,7 +262,7 @@ mod tests {
                 let mut got = Vec::new();
                 tree.for_each_near_segment(p, d, t_max, r, |ph, t| {
                     assert!((t - (ph.p - p).dot(d)).abs() < 1e-6);
-                    got.push(ph.power as usize)
+                    got.push(ph.power[0] as usize)
                 });
                 got.sort_unstable();
                 let mut want: Vec<usize> = all
@@ -272,7 +272,7 @@ mod tests {
                         let t = v.dot(d);
                         (0.0..=t_max).contains(&t) && (v - d * t).length_squared() <= r * r
                     })
-                    .map(|ph| ph.power as usize)
+                    .map(|ph| ph.power[0] as usize)
                     .collect();
                 want.sort_unstable();
                 assert_eq!(got, want);

@@ -6,8 +6,8 @@
 //! non-specular vertex by next-event estimation, MIS-weighted against one BSDF sample
 //! whose emission the path also counts.
 //!
-//! Photons carry one wavelength each, unrelated to the camera path's four; a gather
-//! point therefore keeps what it needs at any wavelength: the material, frame and
+//! Photons carry wavelengths of their own, unrelated to the camera path's four; a
+//! gather point therefore keeps what it needs at any wavelength: the material, frame and
 //! context to build its BSDF at the photon's wavelength, and the camera path's
 //! throughput to it as a function of wavelength (`ChainWeight`). That throughput is a
 //! constant when the path's four lanes agree (a diffuse surface seen directly, clear
