@@ -15,17 +15,18 @@ use glam::Vec3;
 /// Where the previous scattering happened, for the MIS weight of emission found by
 /// BSDF sampling.
 #[derive(Clone, Copy)]
-struct PrevVertex {
-    p: Vec3,
+pub(crate) struct PrevVertex {
+    pub(crate) p: Vec3,
     /// Shading normal there, which light sampling from it followed.
-    n: Vec3,
+    pub(crate) n: Vec3,
     /// BSDF-sampling density of the direction that led here.
-    pdf_bsdf: f32,
-    specular: bool,
+    pub(crate) pdf_bsdf: f32,
+    pub(crate) specular: bool,
 }
 
 /// Radiance arriving along `ray` at the camera; a dispersive specular interface may
 /// terminate `lambda`'s secondary wavelengths, which the film must then see.
+#[inline]
 pub fn li(
     scene: &Scene,
     ray: Ray,
@@ -33,19 +34,38 @@ pub fn li(
     sampler: &mut Sampler,
     rays: &mut RayCounter,
 ) -> SampledSpectrum {
-    let max_depth = scene.settings.max_depth;
-    let mut l = SampledSpectrum::ZERO;
-    let mut beta = SampledSpectrum::ONE;
-    let mut eta_scale = 1.0f32;
-    let mut depth = 0u32;
-    let mut ray = ray;
-    let mut prev = PrevVertex {
+    let prev = PrevVertex {
         p: ray.o,
         n: Vec3::ZERO,
         pdf_bsdf: 1.0,
         specular: true,
     };
-    let mut any_non_specular = false;
+    li_from(scene, ray, SampledSpectrum::ONE, prev, 0, lambda, sampler, rays)
+}
+
+/// `li` for a path that already has `depth` scattering vertices, the last `prev`, and
+/// throughput `beta` (photon mapping's camera paths continue this way where they
+/// cannot gather): the radiance it brings, times `beta`.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn li_from(
+    scene: &Scene,
+    ray: Ray,
+    beta: SampledSpectrum,
+    prev: PrevVertex,
+    depth: u32,
+    lambda: &mut SampledWavelengths,
+    sampler: &mut Sampler,
+    rays: &mut RayCounter,
+) -> SampledSpectrum {
+    let max_depth = scene.settings.max_depth;
+    let mut l = SampledSpectrum::ZERO;
+    let mut beta = beta;
+    let mut eta_scale = 1.0f32;
+    let mut depth = depth;
+    let mut ray = ray;
+    let mut prev = prev;
+    let mut any_non_specular = !prev.specular;
 
     loop {
         rays.camera_or_bounce += 1;
@@ -186,7 +206,7 @@ fn escaped_radiance(
 /// sampling.
 #[inline]
 #[allow(clippy::too_many_arguments)]
-fn sample_ld(
+pub(crate) fn sample_ld(
     scene: &Scene,
     si: &SurfaceInteraction,
     bsdf: &Bsdf,

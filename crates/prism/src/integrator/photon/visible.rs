@@ -14,14 +14,15 @@
 //! glass, grey fog); otherwise (a coloured metal, chromatic fog) its vertices are
 //! evaluated again at `WEIGHT_BINS` wavelengths, with the same random numbers, and
 //! interpolated linearly between them. A camera path that a dispersive interface has
-//! narrowed to its hero wavelength has no throughput at other wavelengths and makes no
-//! gather point (counted in `CameraPath::dispersive`): light reaching it through such
-//! an interface is what only photons of that exact wavelength could bring.
+//! narrowed to its hero wavelength has no throughput at other wavelengths, so no photon
+//! can be gathered for it: at its diffuse vertex it goes on as the path tracer
+//! (`path::li_from`, with the path tracer's own light sampling), in scenes without
+//! media; with media it ends there (counted in `CameraPath::dispersive` either way).
 
 use crate::geometry::ray::offset_ray_origin;
 use crate::geometry::Ray;
 use crate::integrator::volpath::{medium_at, sample_ld, Scatter};
-use crate::integrator::RayCounter;
+use crate::integrator::{path, RayCounter};
 use crate::material::{Bsdf, Material, MaterialEvalContext, TransportMode};
 use crate::medium::{Medium, MediumId, MediumModel};
 use crate::sampling::rng::hash_float;
@@ -217,7 +218,8 @@ pub struct CameraPath {
     pub segments: Vec<CameraSegment>,
     /// The film filter's weight of the sample.
     pub filter_weight: f32,
-    /// A dispersive interface kept it from making a gather point.
+    /// A dispersive interface kept it from making a gather point (it was path-traced
+    /// from there, or, in a scene with media, ended).
     pub dispersive: bool,
 }
 
@@ -381,6 +383,35 @@ pub fn camera_path(
         let bsdf = Bsdf::new(ns, dpdu, bxdf);
         let flags = bsdf.flags();
         let wo = bsdf.render_to_local(si.wo);
+        if flags.is_diffuse() && lambda.secondary_terminated() && scene.media.is_empty() {
+            // Narrowed to one wavelength by a dispersive interface: no photon has it,
+            // so the path goes on as the path tracer would from here.
+            out.dispersive = true;
+            ld += beta * path::sample_ld(scene, si, &bsdf, wo, ray.time, flags, &lambda, sampler, rays);
+            let uc = sampler.get_1d();
+            let u = sampler.get_2d();
+            if let Some((bs, cos)) = bsdf.sample_f_with_local_wo(wo, uc, u, TransportMode::Radiance) {
+                let pdf_bsdf = if bs.pdf_is_proportional {
+                    bsdf.pdf_with_local_wo(wo, bs.wi, TransportMode::Radiance)
+                } else {
+                    bs.pdf
+                };
+                let prev = path::PrevVertex {
+                    p: si.hit.p,
+                    n: bsdf.normal(),
+                    pdf_bsdf,
+                    specular: bs.is_specular(),
+                };
+                let next = Ray {
+                    o: offset_ray_origin(si.hit.p, si.hit.n, bs.wi),
+                    d: bs.wi,
+                    time: ray.time,
+                };
+                let beta_b = beta * bs.f * (cos / bs.pdf);
+                ld += path::li_from(scene, next, beta_b, prev, s, &mut lambda, sampler, rays);
+            }
+            break;
+        }
         let current = medium_at(scene, medium, &lambda, &mut slot).cloned();
         let direct_photons = scene.settings.photon.direct_photons && flags.is_diffuse();
         if flags.is_non_specular() && !direct_photons {
