@@ -179,6 +179,42 @@ Integrator "sppm" "integer maxdepth" 1 "integer photonsperiteration" 100000 "flo
     }
 }
 
+/// The classic photon map ("photonmap": one map, gathered by every pixel sample) at a
+/// fixed radius and from the 50 nearest photons: the radiance of the plane under the
+/// point light within 2 % on average over the image (both are biased by their radius,
+/// by the irradiance's curvature over the disk; the k-nearest estimate sums the k - 1
+/// photons strictly inside the k-th's distance, without which it reads k / (k - 1) =
+/// 2 % high).
+#[test]
+fn the_photon_map_estimates_the_plane_under_a_point_light() {
+    let res = 32;
+    for gather in [r#""float radius" 0.05"#, r#""float radius" 0.5 "integer nearest" 50"#] {
+        let head = format!(
+            r#"LookAt 0 3 0  0 0 0  0 0 1
+Camera "orthographic" "float screenwindow" [-1 1 -1 1]
+Film "rgb" "integer xresolution" {res} "integer yresolution" {res}
+PixelFilter "box" "float xradius" 0.5 "float yradius" 0.5
+Sampler "independent" "integer pixelsamples" 8
+Integrator "photonmap" "integer maxdepth" 1 "integer photons" 1000000 "bool directphotons" true {gather}"#
+        );
+        let scene = scene(&point_over_plane(&head));
+        let rgb = render_seeded(&scene, 3).to_rgb(1.0);
+        let i_y = point_intensity_y(&scene);
+        let mut sum = 0.0;
+        for j in 0..res {
+            for i in 0..res {
+                let x = 1.0 - 2.0 * (i as f64 + 0.5) / res as f64;
+                let z = 1.0 - 2.0 * (j as f64 + 0.5) / res as f64;
+                let e = i_y / (1.0 + x * x + z * z).powf(1.5);
+                sum += luminance(rgb[j * res + i]) as f64 / (0.5 / std::f64::consts::PI * e);
+            }
+        }
+        let mean = sum / (res * res) as f64;
+        eprintln!("photonmap {gather}: mean ratio {mean:.4}");
+        assert!((mean - 1.0).abs() < 0.02, "{gather}: mean ratio {mean}");
+    }
+}
+
 /// The mean xy chromaticity of a rendered image.
 fn mean_xy(film: &prism::film::Film) -> (f64, f64) {
     let rgb = film.to_rgb(1.0);

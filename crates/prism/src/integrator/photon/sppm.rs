@@ -65,6 +65,9 @@ pub struct PhotonSettings {
     /// Direct light at gather points from the photons too, instead of next-event
     /// estimation (prism's "bool directphotons": the photon map seen as it is).
     pub direct_photons: bool,
+    /// The photon map's gather radius from the k nearest photon paths (at most
+    /// `radius`); 0 for the fixed radius.
+    pub nearest: u32,
 }
 
 impl Default for PhotonSettings {
@@ -75,6 +78,7 @@ impl Default for PhotonSettings {
             seed: 0,
             progressive: true,
             direct_photons: false,
+            nearest: 0,
         }
     }
 }
@@ -191,13 +195,14 @@ pub fn render(
                 let mut sampler = Sampler::new(scene.settings.sampler, iterations, opts.seed);
                 let mut counter = RayCounter::default();
                 let mut dispersive = 0u64;
+                let mut near = Vec::new();
                 let y = row as u32 + by;
                 for (col, st) in states.iter_mut().enumerate() {
                     let x = col as u32 + bx;
                     let path = camera_path(scene, &filter, (x, y), iter, &mut sampler, &mut counter);
                     dispersive += path.dispersive as u64;
                     let radius = if settings.progressive { st.radius } else { fixed_r };
-                    let g = gather(scene, &path, smap, vmap, radius, vol_r, settings.direct_photons);
+                    let g = gather(scene, &path, (smap, vmap), (radius, vol_r), &settings, &mut near);
                     if !(path.finite && g.finite()) {
                         st.dropped += 1;
                         st.weight += path.filter_weight as f64;
@@ -225,7 +230,7 @@ pub fn render(
                     } else {
                         // The photon map's density estimate, averaged over samples.
                         for c in 0..3 {
-                            st.tau[c] += g.phi[c] * inv_photons / (std::f64::consts::PI * fixed_r * fixed_r);
+                            st.tau[c] += g.phi[c] * inv_photons / (std::f64::consts::PI * g.r2);
                         }
                     }
                 }
@@ -284,6 +289,8 @@ struct Gathered {
     /// Surface flux and photons found.
     phi: [f64; 3],
     m: u64,
+    /// The squared radius the surface photons were gathered in.
+    r2: f64,
     vol: [f64; 3],
 }
 
@@ -293,27 +300,51 @@ impl Gathered {
     }
 }
 
-/// Gathers the surface photons within `radius` of the path's visible point and the
-/// volume photons within `vol_radius` of its stretches of medium.
+/// Gathers the surface photons within `radius` of the path's visible point (or within
+/// the distance of the `settings.nearest`-th nearest, if smaller) and the volume photons
+/// within `vol_radius` of its stretches of medium; `near` is scratch space.
 fn gather(
     scene: &Scene,
     path: &CameraPath,
-    smap: &PhotonTree,
-    vmap: &PhotonTree,
-    radius: f64,
-    vol_radius: f64,
-    direct_photons: bool,
+    (smap, vmap): (&PhotonTree, &PhotonTree),
+    (radius, vol_radius): (f64, f64),
+    settings: &PhotonSettings,
+    near: &mut Vec<f32>,
 ) -> Gathered {
-    let min_depth = u32::from(!direct_photons);
+    let min_depth = u32::from(!settings.direct_photons);
     let mut g = Gathered {
         phi: [0.0; 3],
         m: 0,
+        r2: radius * radius,
         vol: [0.0; 3],
     };
     if let Some(vp) = &path.vp {
         let material = &scene.materials[vp.material as usize];
         let resolved = material.resolve(&vp.ctx);
-        smap.for_each_in_ball(vp.p, radius as f32, |ph: &Photon| {
+        let eligible = |ph: &Photon| (min_depth..=vp.budget).contains(&(ph.depth as u32));
+        let mut radius = radius as f32;
+        let mut inside = f32::INFINITY;
+        let k = settings.nearest as usize;
+        if k > 0 {
+            near.clear();
+            smap.for_each_in_ball(vp.p, radius, |ph| {
+                if eligible(ph) {
+                    near.push((ph.p - vp.p).length_squared());
+                }
+            });
+            if near.len() > k {
+                let (_, kth, _) = near.select_nth_unstable_by(k - 1, f32::total_cmp);
+                radius = kth.sqrt();
+                g.r2 = (*kth as f64).max(1e-30);
+                // The k - 1 photons strictly inside: E[(k - 1) / (pi r_k^2)] is the
+                // density itself, where k / (pi r_k^2) overestimates it by k / (k - 1).
+                inside = *kth;
+            }
+        }
+        smap.for_each_in_ball(vp.p, radius, |ph: &Photon| {
+            if (ph.p - vp.p).length_squared() >= inside {
+                return;
+            }
             let depth = ph.depth as u32;
             if depth < min_depth || depth > vp.budget {
                 return;

@@ -519,12 +519,26 @@ impl Builder {
         let seed = params.get_one_int("seed", seed as i32)? as u64;
         // prism extension: the photon map seen as it is, direct light included.
         let direct_photons = params.get_one_bool("directphotons", false)?;
+        // photonmap: the gather radius from the k nearest photons, at most "radius".
+        let nearest = if progressive {
+            0
+        } else {
+            let k = params.get_one_int("nearest", 0)?;
+            if k < 0 {
+                return Err(SceneError::at(
+                    &params.loc_of("nearest").unwrap_or(loc.clone()),
+                    format!("\"nearest\" must be 0 (a fixed radius) or positive (got {k})"),
+                ));
+            }
+            k as u32
+        };
         Ok(PhotonSettings {
             photons: photons.max(0) as u64,
             radius,
             seed,
             progressive,
             direct_photons,
+            nearest,
         })
     }
 
