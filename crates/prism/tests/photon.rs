@@ -718,3 +718,55 @@ AttributeEnd
         assert!((ma / mb - 1.0).abs() < tol, "{what}: sppm {ma}, volpath {mb}");
     }
 }
+
+/// A glowing gas (a homogeneous medium with emission, inside a sphere of interface, so
+/// prism makes it a volume light) over a floor is a photon source: with the direct light
+/// left to the photons, SPPM's floor agrees with the volumetric path tracer's (which
+/// samples the gas as a volume light) in mean luminance within 4 %. (Before the photon
+/// source checked that its point lay in the gas, and not just in the box around the
+/// sphere, SPPM read 50 % high.) Noise, measured over six seeds: one render's floor
+/// varies by 1.0 % (SPPM) and 1.5 % (volpath); the test averages four seeds of each, so
+/// 4 % is over four combined standard deviations (0.9 %).
+#[test]
+fn an_emissive_medium_emits_photons() {
+    let src = |integrator: &str, spp: u32| {
+        format!(
+            r#"LookAt 0 2.5 3  0 0 0  0 1 0
+Camera "perspective" "float fov" 35
+Film "rgb" "integer xresolution" 32 "integer yresolution" 24
+Sampler "independent" "integer pixelsamples" {spp}
+Integrator {integrator}
+WorldBegin
+MakeNamedMedium "gas" "string type" "homogeneous" "rgb sigma_a" [1 1 1] "rgb sigma_s" [0.5 0.5 0.5]
+  "rgb Le" [4 3 2]
+Material "diffuse" "rgb reflectance" [0.6 0.6 0.6]
+Shape "trianglemesh" "integer indices" [0 1 2 0 2 3] "point3 P" [-4 0 -4  -4 0 4  4 0 4  4 0 -4]
+AttributeBegin
+  MediumInterface "gas" ""
+  Material "interface"
+  Translate 0 0.8 0
+  Shape "sphere" "float radius" 0.5
+AttributeEnd
+"#
+        )
+    };
+    let floor_mean = |film: &prism::film::Film| {
+        // The lower third of the image: floor only, in front of the gas.
+        let rgb = film.to_rgb(1.0);
+        let px: Vec<f64> = (16..24)
+            .flat_map(|y| (0..32).map(move |x| y * 32 + x))
+            .map(|i| luminance(rgb[i]) as f64)
+            .collect();
+        px.iter().sum::<f64>() / px.len() as f64
+    };
+    let sppm = scene(&src(
+        r#""sppm" "integer maxdepth" 3 "integer photonsperiteration" 100000 "float radius" 0.05 "bool directphotons" true"#,
+        16,
+    ));
+    assert!(sppm.lights.iter().any(|l| matches!(l, Light::Volume(_))));
+    let vol = scene(&src(r#""volpath" "integer maxdepth" 3"#, 64));
+    let mean = |scene: &Scene| (1..5).map(|s| floor_mean(&render_seeded(scene, s))).sum::<f64>() / 4.0;
+    let (a, b) = (mean(&sppm), mean(&vol));
+    eprintln!("floor: sppm {a:.5}, volpath {b:.5}, ratio {:.4}", a / b);
+    assert!(b > 0.0 && (a / b - 1.0).abs() < 0.04, "sppm {a}, volpath {b}");
+}

@@ -118,6 +118,9 @@ impl PhotonSources {
                 let mp = m.properties(s.p, &wl);
                 let d = sample_uniform_sphere(Vec2::new(u_dir.y, rng.uniform()));
                 let ray = Ray { o: s.p, d, time };
+                if !inside(scene, &ray, vl.medium) {
+                    return None;
+                }
                 (ray, mp.sigma_a * mp.le / (s.pdf * uniform_sphere_pdf()), vl.medium)
             }
             _ => {
@@ -143,6 +146,25 @@ impl PhotonSources {
             medium,
         })
     }
+}
+
+/// Whether the origin of `ray` lies in `medium`: a volume light's points are drawn
+/// over a box (a homogeneous medium's, around the shapes that hold it), which may reach
+/// beyond the medium; the side of the first surface the ray meets that faces the
+/// origin says where it is (the region beyond every surface is vacuum).
+fn inside(scene: &Scene, ray: &Ray, medium: MediumId) -> bool {
+    let mut ray = *ray;
+    for _ in 0..MAX_CROSSINGS {
+        let Some(si) = scene.intersect(&ray, f32::INFINITY) else {
+            return medium.is_vacuum();
+        };
+        if si.media.is_transition() {
+            return si.media.medium_towards(si.hit.n, -ray.d, MediumId::VACUUM) == medium;
+        }
+        // A surface that bounds no media says nothing: look beyond it.
+        ray.o = offset_ray_origin(si.hit.p, si.hit.n, ray.d);
+    }
+    false
 }
 
 /// A photon path's four wavelengths as a path's lanes (density 1: photons divide by
