@@ -33,12 +33,12 @@ WAVES = [(0.0120, 0.62, 10.0, 0.0), (0.0090, 0.47, 67.0, 1.3), (0.0075, 0.37, 12
          (0.0020, 0.13, 35.0, 3.3)]
 ETA = 1.33
 LIGHT = (0.35, 2.4, -0.45)  # centre of the light, facing down
-LIGHT_HALF = 0.02
-LIGHT_L = 12000.0  # about 60 W from a 4 cm square
+LIGHT_HALF = 0.05
+LIGHT_L = 1920.0  # about 60 W from a 10 cm square
 RES = (320, 240)
 RADIUS = 0.01  # initial gather radius: 0.5 % of the pool
-PHOTONS = 2000000
-ITERS = 40
+PHOTONS = 500000
+ITERS = 160
 
 
 def height(x, z):
