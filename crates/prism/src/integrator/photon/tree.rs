@@ -35,13 +35,27 @@ pub struct PhotonTree {
 
 impl PhotonTree {
     /// The tree over `photons`.
-    pub fn build(mut photons: Vec<Photon>) -> Self {
+    pub fn build(photons: Vec<Photon>) -> Self {
         let n = photons.len();
         let mut levels = 0u32;
         while n.div_ceil(1 << levels) > LEAF {
             levels += 1;
         }
-        partition(&mut photons, levels);
+        // The median splits move (position, index) pairs, a fifth of a photon's bytes,
+        // and the photons once at the end (the build took 1.7x as long moving photons).
+        let mut keys: Vec<(Vec3, u32)> = {
+            use rayon::prelude::*;
+            photons
+                .par_iter()
+                .enumerate()
+                .map(|(i, ph)| (ph.p, i as u32))
+                .collect()
+        };
+        partition(&mut keys, levels);
+        let photons: Vec<Photon> = {
+            use rayon::prelude::*;
+            keys.par_iter().map(|&(_, i)| photons[i as usize]).collect()
+        };
         let nodes = (1usize << (levels + 1)) - 1;
         let empty = [Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)];
         let mut bounds = vec![empty; nodes];
@@ -169,16 +183,16 @@ impl PhotonTree {
     }
 }
 
-/// Orders `photons` so that each node's range holds the photons below the median of its
-/// longest axis in its first half, down `levels` levels.
-fn partition(photons: &mut [Photon], levels: u32) {
+/// Orders the photons' (position, index) pairs so that each node's range holds those
+/// below the median of its longest axis in its first half, down `levels` levels.
+fn partition(photons: &mut [(Vec3, u32)], levels: u32) {
     if levels == 0 || photons.len() <= 1 {
         return;
     }
     let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
     for ph in photons.iter() {
-        lo = lo.min(ph.p);
-        hi = hi.max(ph.p);
+        lo = lo.min(ph.0);
+        hi = hi.max(ph.0);
     }
     let e = hi - lo;
     let axis = if e.x >= e.y && e.x >= e.z {
@@ -189,7 +203,7 @@ fn partition(photons: &mut [Photon], levels: u32) {
         2
     };
     let mid = photons.len() / 2;
-    photons.select_nth_unstable_by(mid, |a, b| a.p[axis].total_cmp(&b.p[axis]));
+    photons.select_nth_unstable_by(mid, |a, b| a.0[axis].total_cmp(&b.0[axis]));
     let (left, right) = photons.split_at_mut(mid);
     if left.len() + right.len() >= PARALLEL_MIN {
         rayon::join(
