@@ -642,3 +642,29 @@ Shape "trianglemesh" "integer indices" [ 0 1 2 0 2 3 ] "point3 P" [ -2 -2 0  2 -
     }
     no_temp_files(&dir);
 }
+
+/// A photon-mapped scene: `prism info` says how it is traced, and a render's summary
+/// reports the photon passes.
+#[test]
+fn sppm_scenes_are_described_and_their_photons_reported() {
+    let dir = TempDir::new("sppm");
+    dir.write(
+        "s.pbrt",
+        "Film \"rgb\" \"integer xresolution\" 8 \"integer yresolution\" 8\n\
+         Sampler \"independent\" \"integer pixelsamples\" 2\n\
+         Integrator \"sppm\" \"integer photonsperiteration\" 1000 \"float radius\" 0.1\nWorldBegin\n\
+         LightSource \"point\" \"point3 from\" [ 0 0 1 ] \"rgb I\" [ 1 1 1 ]\n\
+         Shape \"trianglemesh\" \"integer indices\" [ 0 1 2 ] \"point3 P\" [ -1 -1 3  1 -1 3  0 1 3 ]\n",
+    );
+    let o = prism(&dir, &["info", "s.pbrt"]);
+    assert_exit(&o, 0);
+    let out = stdout(&o);
+    assert!(
+        out.contains("traced:     by photon mapping (sppm): 2 iterations of 1000 photon paths, initial radius 0.1"),
+        "{out}"
+    );
+    let o = prism(&dir, &["render", "s.pbrt", "-o", "s.exr"]);
+    assert_exit(&o, 0);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("photons: 2000 emitted"), "{err}");
+}

@@ -62,15 +62,35 @@ pub fn describe(loaded: &Loaded) -> String {
         "rendering:  {} spp, {:?} sampler, seed {}, max depth {}, {:?} camera",
         st.spp, st.sampler, st.seed, st.max_depth, s.camera.projection
     );
-    let _ = writeln!(
-        out,
-        "traced:     {}",
-        if crate::integrator::wavefront::Wavefront::new(s).is_some() {
-            "16 paths at a time (the wavefront integrator covers the scene)"
-        } else {
-            "one path at a time"
+    let traced = match st.integrator {
+        super::IntegratorKind::Sppm | super::IntegratorKind::PhotonMap => {
+            let ph = &st.photon;
+            let paths = if ph.photons == 0 {
+                format!("{} (one per pixel)", w as u64 * h as u64)
+            } else {
+                ph.photons.to_string()
+            };
+            if ph.progressive {
+                format!(
+                    "by photon mapping (sppm): {} iterations of {paths} photon paths, initial radius {}",
+                    st.spp, ph.radius
+                )
+            } else {
+                let gather = if ph.nearest > 0 {
+                    format!("the {} nearest within {}", ph.nearest, ph.radius)
+                } else {
+                    format!("radius {}", ph.radius)
+                };
+                format!("by photon mapping (photonmap): one map of {paths} photon paths, gathered at {gather}")
+            }
         }
-    );
+        super::IntegratorKind::LightPath => "from the lights (lightpath)".to_owned(),
+        _ if crate::integrator::wavefront::Wavefront::new(s).is_some() => {
+            "16 paths at a time (the wavefront integrator covers the scene)".to_owned()
+        }
+        _ => "one path at a time".to_owned(),
+    };
+    let _ = writeln!(out, "traced:     {traced}");
     let tris: usize = s.shapes.meshes.iter().map(|m| m.triangle_count()).sum();
     let _ = writeln!(
         out,
