@@ -279,9 +279,12 @@ fn peers_dir() -> std::path::PathBuf {
         })
 }
 
+/// Linear RGB pixels, row-major.
+type Pixels = Vec<[f32; 3]>;
+
 /// A peer scene rendered by SPPM at 64x64 (box filter) with `iterations`, and the
 /// reference box-filtered down to 64x64; None without the peer harness.
-fn peer_sppm(name: &str, iterations: u32) -> Option<(Vec<[f32; 3]>, Vec<[f32; 3]>)> {
+fn peer_sppm(name: &str, iterations: u32) -> Option<(Pixels, Pixels)> {
     let peers = peers_dir();
     let (file, reference) = (
         peers.join(format!("scenes/{name}.pbrt")),

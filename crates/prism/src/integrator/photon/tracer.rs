@@ -177,7 +177,7 @@ pub fn lanes(lambda: [f32; 4]) -> SampledWavelengths {
 /// An emissive medium's spectral power, estimated from points of its volume-light
 /// distribution (any positive estimate serves: it only shapes the wavelength density).
 fn volume_wavelengths(scene: &Scene, vl: &VolumeLight) -> EmissionWavelengths {
-    let mut rng = SplitMix64::new(0x5eed_0f_11fe);
+    let mut rng = SplitMix64::new(0x5eed_0f11_fe00);
     let points: Vec<(Vec3, f32)> = (0..VOLUME_SPECTRUM_POINTS)
         .filter_map(|_| {
             let (a, b) = rng.uniform2();
