@@ -732,6 +732,31 @@ AttributeEnd
 /// 4 % is over four combined standard deviations (0.9 %).
 #[test]
 fn an_emissive_medium_emits_photons() {
+    emissive_gas_over("Material \"diffuse\" \"rgb reflectance\" [0.6 0.6 0.6]", true, 16, 0.04);
+}
+
+/// The same gas over a rough metal floor, with the direct light left to next-event
+/// estimation: the camera sees the gas reflected in the glossy floor, where the camera
+/// path (which counts the emission it crosses) and light sampling of the volume light
+/// must not both count it. (Before the volume light was left out of the light samples
+/// at glossy vertices, SPPM read it 1.85 times too bright.) Noise, measured over eight
+/// seeds at 16 iterations: one SPPM render varies by 4.8 % (the reflection is found by
+/// BSDF sampling alone), volpath's by 1.2 %; at 64 iterations (if the noise falls as
+/// one over the root of the iterations) and four seeds SPPM's mean has about 1.2 %, so
+/// 6 % is over four combined standard deviations (1.4 %).
+#[test]
+fn an_emissive_medium_seen_in_a_glossy_floor_is_counted_once() {
+    emissive_gas_over(
+        "Material \"conductor\" \"spectrum eta\" \"metal-Ag-eta\" \"spectrum k\" \"metal-Ag-k\" \"float roughness\" 0.2",
+        false,
+        64,
+        0.06,
+    );
+}
+
+/// The glowing gas over `floor`: SPPM (with `iterations`) against volpath, the floor's
+/// mean luminance within `tol`.
+fn emissive_gas_over(floor: &str, direct_photons: bool, iterations: u32, tol: f64) {
     let src = |integrator: &str, spp: u32| {
         format!(
             r#"LookAt 0 2.5 3  0 0 0  0 1 0
@@ -742,7 +767,7 @@ Integrator {integrator}
 WorldBegin
 MakeNamedMedium "gas" "string type" "homogeneous" "rgb sigma_a" [1 1 1] "rgb sigma_s" [0.5 0.5 0.5]
   "rgb Le" [4 3 2]
-Material "diffuse" "rgb reflectance" [0.6 0.6 0.6]
+{floor}
 Shape "trianglemesh" "integer indices" [0 1 2 0 2 3] "point3 P" [-4 0 -4  -4 0 4  4 0 4  4 0 -4]
 AttributeBegin
   MediumInterface "gas" ""
@@ -763,13 +788,15 @@ AttributeEnd
         px.iter().sum::<f64>() / px.len() as f64
     };
     let sppm = scene(&src(
-        r#""sppm" "integer maxdepth" 3 "integer photonsperiteration" 100000 "float radius" 0.05 "bool directphotons" true"#,
-        16,
+        &format!(
+            r#""sppm" "integer maxdepth" 3 "integer photonsperiteration" 100000 "float radius" 0.05 "bool directphotons" {direct_photons}"#
+        ),
+        iterations,
     ));
     assert!(sppm.lights.iter().any(|l| matches!(l, Light::Volume(_))));
     let vol = scene(&src(r#""volpath" "integer maxdepth" 3"#, 64));
     let mean = |scene: &Scene| (1..5).map(|s| floor_mean(&render_seeded(scene, s))).sum::<f64>() / 4.0;
     let (a, b) = (mean(&sppm), mean(&vol));
     eprintln!("floor: sppm {a:.5}, volpath {b:.5}, ratio {:.4}", a / b);
-    assert!(b > 0.0 && (a / b - 1.0).abs() < 0.04, "sppm {a}, volpath {b}");
+    assert!(b > 0.0 && (a / b - 1.0).abs() < tol, "sppm {a}, volpath {b}");
 }

@@ -428,7 +428,10 @@ pub fn camera_path(
                 ray.time,
                 beta,
                 SampledSpectrum::ONE,
-                true,
+                // A volume light takes the full weight (the camera path's own media
+                // emission has no MIS weight), so only where the path ends: past a
+                // glossy vertex the path counts the emission it crosses itself.
+                flags.is_diffuse(),
                 (closed_form, false),
                 &lambda,
                 sampler,
