@@ -800,3 +800,105 @@ AttributeEnd
     eprintln!("floor: sppm {a:.5}, volpath {b:.5}, ratio {:.4}", a / b);
     assert!(b > 0.0 && (a / b - 1.0).abs() < tol, "sppm {a}, volpath {b}");
 }
+
+/// A smooth coating over a diffuse base (`coateddiffuse`, roughness 0) is a gather
+/// point whose BSDF also has a specular lobe: the light it reflects specularly must take
+/// the full weight (light sampling cannot find that direction). Before it did, SPPM
+/// read 0.103 against path's 0.129. SPPM against path within 2 %; measured noise over
+/// three seeds below 0.3 % for SPPM (the light is found by the BSDF sample and NEE) and
+/// the path tracer's 1,024 samples about the same.
+#[test]
+fn a_smooth_coating_reflects_the_light_at_full_weight() {
+    let src = |integrator: &str, spp: u32| {
+        format!(
+            r#"LookAt 0 1 -1  0 0 0.5  0 1 0
+Camera "perspective" "float fov" 40
+Film "rgb" "integer xresolution" 16 "integer yresolution" 16
+Sampler "independent" "integer pixelsamples" {spp}
+Integrator {integrator}
+WorldBegin
+AttributeBegin
+Material "diffuse" "rgb reflectance" [0 0 0]
+AreaLightSource "diffuse" "rgb L" [4 4 4]
+Shape "trianglemesh" "integer indices" [0 2 1 0 3 2] "point3 P" [-1 2 0  -1 2 2  1 2 2  1 2 0]
+AttributeEnd
+Material "coateddiffuse" "rgb reflectance" [0.3 0.3 0.3] "float roughness" 0
+Shape "trianglemesh" "integer indices" [0 1 2 0 2 3] "point3 P" [-50 0 -50  -50 0 50  50 0 50  50 0 -50]
+"#
+        )
+    };
+    let mean = |scene: &Scene| {
+        let rgb = render_seeded(scene, 1).to_rgb(1.0);
+        rgb.iter().map(|&p| luminance(p) as f64).sum::<f64>() / rgb.len() as f64
+    };
+    let a = mean(&scene(&src(
+        r#""sppm" "integer maxdepth" 5 "integer photonsperiteration" 20000 "float radius" 0.1"#,
+        256,
+    )));
+    let b = mean(&scene(&src(r#""path" "integer maxdepth" 5"#, 1024)));
+    eprintln!("coated floor: sppm {a:.5}, path {b:.5}");
+    assert!((a / b - 1.0).abs() < 0.02, "sppm {a}, path {b}");
+}
+
+/// Emission from a medium counts on paths of fewer than maxdepth scattering events, as
+/// in volpath: at maxdepth 1 the glowing gas lights the floor only directly. (Before,
+/// SPPM counted one level deeper and read 0.244 against volpath's 0.165.)
+#[test]
+fn emission_from_a_medium_counts_below_maxdepth() {
+    let src = |integrator: &str, spp: u32| {
+        format!(
+            r#"LookAt 0 2.5 3  0 0 0  0 1 0
+Camera "perspective" "float fov" 35
+Film "rgb" "integer xresolution" 32 "integer yresolution" 24
+Sampler "independent" "integer pixelsamples" {spp}
+Integrator {integrator}
+WorldBegin
+MakeNamedMedium "gas" "string type" "homogeneous" "rgb sigma_a" [1 1 1] "rgb sigma_s" [0.5 0.5 0.5]
+  "rgb Le" [4 3 2]
+Material "diffuse" "rgb reflectance" [0.6 0.6 0.6]
+Shape "trianglemesh" "integer indices" [0 1 2 0 2 3] "point3 P" [-4 0 -4  -4 0 4  4 0 4  4 0 -4]
+AttributeBegin
+  MediumInterface "gas" ""
+  Material "interface"
+  Translate 0 0.8 0
+  Shape "sphere" "float radius" 0.5
+AttributeEnd
+"#
+        )
+    };
+    let mean = |scene: &Scene| {
+        let rgb = render_seeded(scene, 1).to_rgb(1.0);
+        rgb.iter().map(|&p| luminance(p) as f64).sum::<f64>() / rgb.len() as f64
+    };
+    let a = mean(&scene(&src(
+        r#""sppm" "integer maxdepth" 1 "integer photonsperiteration" 100000 "float radius" 0.05"#,
+        64,
+    )));
+    let b = mean(&scene(&src(r#""volpath" "integer maxdepth" 1"#, 256)));
+    eprintln!("glowing gas at maxdepth 1: sppm {a:.5}, volpath {b:.5}");
+    assert!((a / b - 1.0).abs() < 0.03, "sppm {a}, volpath {b}");
+}
+
+/// The render seed changes the photons as well as the camera samples (renders with
+/// different seeds are independent and can be averaged).
+#[test]
+fn the_render_seed_changes_the_photons() {
+    let s = scene(&point_over_plane(
+        r#"Sampler "independent" "integer pixelsamples" 1
+Integrator "sppm" "integer maxdepth" 3 "integer photonsperiteration" 5000 "float radius" 0.1 "bool directphotons" true"#,
+    ));
+    let stored = |seed: u64| {
+        let opts = prism::render::RenderOptions {
+            spp: 1,
+            seed,
+            time_limit: None,
+        };
+        let (film, stats) = prism::render::render(&s, &opts, &|_, _| {}, &std::sync::atomic::AtomicBool::new(false));
+        (film.pixels.len(), stats.photons.unwrap().surface_photons)
+    };
+    // The scene's own seed is 0: rendering with seeds 0, 1 and 2 gives three photon maps.
+    let (a, b, c) = (stored(0), stored(1), stored(2));
+    assert!(a.1 != b.1 || b.1 != c.1, "photon counts {} {} {}", a.1, b.1, c.1);
+    // And the same seed gives the same photons.
+    assert_eq!(stored(1).1, b.1);
+}

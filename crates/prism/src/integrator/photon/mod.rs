@@ -18,12 +18,14 @@
 //!   also the classic two-pass photon map ("photonmap") when run with one photon pass.
 //!
 //! Who counts what (so nothing is counted twice), with `s` the scattering vertices of a
-//! camera path before the point it gathers at and `d` those of a photon path before it
-//! was stored, and `maxdepth` D: a surface photon counts where 1 <= d <= D - 1 - s
-//! (direct light, d = 0, is next-event estimation's, with MIS against BSDF sampling),
-//! a volume photon where 0 <= d <= D - 1 - s (single scattering included: the camera
-//! path never scatters in a medium itself), and emission that the camera path meets
-//! is counted by the camera path. Every light path of at most D scattering vertices is
+//! camera path up to and including the surface point it gathers at (before the stretch
+//! of medium it gathers along) and `d` those of a photon path before it was stored
+//! (a volume light's point of emission counting as one), and `maxdepth` D: a surface
+//! photon counts where 1 <= d <= D - s (direct light, d = 0, is next-event
+//! estimation's, with MIS against BSDF sampling), a volume photon where
+//! 0 <= d <= D - 1 - s (single scattering included: the camera path never scatters in a
+//! medium itself), and emission that the camera path meets is counted by the camera
+//! path (from media, below D scattering events). Every light path of at most D scattering vertices is
 //! then found exactly once, as by the path tracers.
 
 pub mod sppm;

@@ -163,7 +163,7 @@ pub fn render(
             let (surface, volume) = photon_pass(
                 scene,
                 &sources,
-                settings.seed ^ opts.seed,
+                hash(&[settings.seed, opts.seed]),
                 iter,
                 photons_per_pass,
                 cancel,

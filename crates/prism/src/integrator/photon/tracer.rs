@@ -57,6 +57,10 @@ pub struct Emitted {
     pub power: SampledSpectrum,
     /// The medium the ray starts in.
     pub medium: MediumId,
+    /// Scattering events counted before the first: 1 for light from a medium, whose
+    /// point of emission counts as a vertex (volpath counts emission at a point only on
+    /// paths of fewer than maxdepth scattering events), 0 for lights.
+    pub depth: u32,
 }
 
 impl PhotonSources {
@@ -111,6 +115,7 @@ impl PhotonSources {
         let wl = SampledWavelengths::from_parts(lambda, [1.0; 4]);
         let camera = &scene.camera;
         let time = camera.shutter_open + u_time * (camera.shutter_close - camera.shutter_open);
+        let depth = u32::from(matches!(light, Light::Volume(_)));
         let (ray, power, medium) = match light {
             Light::Volume(vl) => {
                 let s = vl.sample_point([u_pos.x, u_pos.y, u_dir.x])?;
@@ -144,8 +149,27 @@ impl PhotonSources {
             lambda,
             power,
             medium,
+            depth,
         })
     }
+}
+
+/// Whether a spectral quantity is the same at the four lanes (to within rounding).
+#[inline]
+fn lanes_agree(s: SampledSpectrum) -> bool {
+    let (lo, hi) = (s.min_component(), s.max_component());
+    hi - lo <= 1e-6 * hi.abs()
+}
+
+/// The hero lane alone, carrying the four photons' expected power (four times its own);
+/// the other lanes end, and `wl` says so.
+#[inline]
+fn hero_only(power: SampledSpectrum, wl: &mut SampledWavelengths) -> SampledSpectrum {
+    if wl.secondary_terminated() {
+        return power;
+    }
+    wl.terminate_secondary();
+    SampledSpectrum::new([4.0 * power[0], 0.0, 0.0, 0.0])
 }
 
 /// Whether the origin of `ray` lies in `medium`: a volume light's points are drawn
@@ -223,7 +247,7 @@ pub fn trace(
     let mut ray = e.ray;
     let mut power = e.power;
     let mut medium = e.medium;
-    let mut depth = 0u32;
+    let mut depth = e.depth;
     let mut crossings = 0u32;
     let mut slot = None;
     while depth < max_depth {
@@ -237,7 +261,14 @@ pub fn trace(
         if let Some((m, u, _)) = walk {
             let t_max = hit.as_ref().map_or(f32::INFINITY, |h| h.hit.t);
             let sigma_t0 = m.extinction_per_density(&wl).unwrap_or(SampledSpectrum::ZERO);
+            // In a chromatic medium the other lanes' weights (their coefficients over the
+            // hero's, compounded over every collision) are heavy-tailed: the hero goes on
+            // alone, with four times its power (unbiased, as at dispersive glass).
+            if !lanes_agree(sigma_t0) {
+                power = hero_only(power, &mut wl);
+            }
             let mut event = None;
+            let mut narrowed = wl.secondary_terminated();
             let mut walk_rng = SplitMix64::new(rng.next_u64());
             let t_maj = sample_t_maj(m, ray.o, ray.d, t_max, u, &mut walk_rng, &wl, |c, r| {
                 let mp = &c.props;
@@ -249,6 +280,10 @@ pub fn trace(
                     event = Some(None);
                     false
                 } else if um < p_absorb + p_scatter {
+                    if !lanes_agree(mp.sigma_s) && !narrowed {
+                        power = SampledSpectrum::new([4.0 * power[0], 0.0, 0.0, 0.0]);
+                        narrowed = true;
+                    }
                     power *= c.t_maj * mp.sigma_s / (c.t_maj[0] * mp.sigma_s[0]);
                     event = Some(Some((c.p, mp.phase)));
                     false
@@ -263,6 +298,9 @@ pub fn trace(
                     power.max_component() > 0.0
                 }
             });
+            if narrowed {
+                wl.terminate_secondary();
+            }
             if !(power.max_component() > 0.0 && power.is_finite()) {
                 return;
             }

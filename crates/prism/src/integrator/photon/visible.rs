@@ -320,7 +320,11 @@ pub fn camera_path(
                     });
                 }
             }
-            ld += beta * emitted;
+            // Emission from a medium counts on paths of fewer than maxdepth scattering
+            // events, as in volpath.
+            if s < max_depth {
+                ld += beta * emitted;
+            }
             let tr = crate::medium::transmittance(sigma_t0, total);
             beta *= tr;
             tr_since *= tr;
@@ -430,8 +434,9 @@ pub fn camera_path(
                 SampledSpectrum::ONE,
                 // A volume light takes the full weight (the camera path's own media
                 // emission has no MIS weight), so only where the path ends: past a
-                // glossy vertex the path counts the emission it crosses itself.
-                flags.is_diffuse(),
+                // glossy vertex the path counts the emission it crosses itself. Its
+                // emission counts below maxdepth, as in volpath.
+                flags.is_diffuse() && s < max_depth,
                 (closed_form, false),
                 &lambda,
                 sampler,
@@ -453,6 +458,9 @@ pub fn camera_path(
                 };
                 let next = si.media.medium_towards(si.hit.n, bs.wi, medium);
                 let from = (si, bsdf.normal(), ray.time);
+                // A specular lobe (a smooth coating over a diffuse base) is no light
+                // sampling's partner: what it finds takes the full weight.
+                let pdf_b = if bs.is_specular() { f32::INFINITY } else { pdf_b };
                 ld += beta_b * emission_along(scene, from, bs.wi, next, pdf_b, &lambda, rays);
             }
             // Photons that scattered up to D - s times count here (from one, or from
@@ -524,6 +532,9 @@ pub fn camera_path(
 /// p_b avg(T) / avg(p_l + p_b T) (the balance heuristic in vacuum).
 #[inline]
 fn bsdf_weight(pdf_b: f32, p_l: f32, tr: SampledSpectrum) -> f32 {
+    if pdf_b == f32::INFINITY {
+        return 1.0;
+    }
     let den = (SampledSpectrum::splat(p_l) + tr * pdf_b).average();
     if den > 0.0 {
         pdf_b * tr.average() / den
