@@ -299,7 +299,7 @@ fn summary(w: u32, h: u32, s: &RenderStats) -> String {
         ));
         if p.dispersive > 0 {
             line.push_str(&format!(
-                "; {} camera samples saw diffuse surfaces only through dispersive specular glass (path-traced from there, or ended in scenes with media)",
+                "; {} camera samples could not gather photons at their diffuse surface (seen through dispersive glass: path-traced from there, or ended in scenes with media; or through a wavelength-dependent sampling decision: ended)",
                 p.dispersive
             ));
         }

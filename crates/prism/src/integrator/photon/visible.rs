@@ -139,7 +139,13 @@ impl OpticalDepth {
                     glam::Vec4::splat(len),
                     k.0,
                 ));
-                emitted = mp.sigma_a * mp.le * k;
+                // Nothing emitted is nothing, even over an infinite stretch.
+                let src = mp.sigma_a * mp.le;
+                emitted = SampledSpectrum(glam::Vec4::select(
+                    src.0.cmpeq(glam::Vec4::ZERO),
+                    glam::Vec4::ZERO,
+                    (src * k).0,
+                ));
             }
             return (OpticalDepth::Linear(len), emitted);
         }
@@ -218,8 +224,10 @@ pub struct CameraPath {
     pub segments: Vec<CameraSegment>,
     /// The film filter's weight of the sample.
     pub filter_weight: f32,
-    /// A dispersive interface kept it from making a gather point (it was path-traced
-    /// from there, or, in a scene with media, ended).
+    /// It could not gather photons at its diffuse vertex: a dispersive interface had
+    /// narrowed it to one wavelength (it was path-traced from there, or, in a scene with
+    /// media, ended), or a sampling decision on the way depended on the wavelength (it
+    /// ended there).
     pub dispersive: bool,
 }
 
@@ -480,6 +488,10 @@ pub fn camera_path(
                         weight,
                         budget: max_depth - s,
                     });
+                } else {
+                    // A sampling decision on the way depended on the wavelength: the
+                    // throughput is unknown at others, so no photon can be gathered.
+                    out.dispersive = true;
                 }
             }
             break;
