@@ -215,6 +215,12 @@ Integrator "photonmap" "integer maxdepth" 1 "integer photons" 1000000 "bool dire
     }
 }
 
+/// The mean luminance of `scene` rendered with `seed`.
+fn image_mean(scene: &Scene, seed: u64) -> f64 {
+    let rgb = render_seeded(scene, seed).to_rgb(1.0);
+    rgb.iter().map(|&p| luminance(p) as f64).sum::<f64>() / rgb.len() as f64
+}
+
 /// The mean xy chromaticity of a rendered image.
 fn mean_xy(film: &prism::film::Film) -> (f64, f64) {
     let rgb = film.to_rgb(1.0);
@@ -754,12 +760,11 @@ fn an_emissive_medium_seen_in_a_glossy_floor_is_counted_once() {
     );
 }
 
-/// The glowing gas over `floor`: SPPM (with `iterations`) against volpath, the floor's
-/// mean luminance within `tol`.
-fn emissive_gas_over(floor: &str, direct_photons: bool, iterations: u32, tol: f64) {
-    let src = |integrator: &str, spp: u32| {
-        format!(
-            r#"LookAt 0 2.5 3  0 0 0  0 1 0
+/// A glowing gas (a homogeneous medium with emission in a sphere of interface) over a
+/// floor of material `floor`, 32x24 pixels.
+fn gas_scene(floor: &str, integrator: &str, spp: u32) -> String {
+    format!(
+        r#"LookAt 0 2.5 3  0 0 0  0 1 0
 Camera "perspective" "float fov" 35
 Film "rgb" "integer xresolution" 32 "integer yresolution" 24
 Sampler "independent" "integer pixelsamples" {spp}
@@ -776,8 +781,13 @@ AttributeBegin
   Shape "sphere" "float radius" 0.5
 AttributeEnd
 "#
-        )
-    };
+    )
+}
+
+/// The glowing gas over `floor`: SPPM (with `iterations`) against volpath, the floor's
+/// mean luminance within `tol`.
+fn emissive_gas_over(floor: &str, direct_photons: bool, iterations: u32, tol: f64) {
+    let src = |integrator: &str, spp: u32| gas_scene(floor, integrator, spp);
     let floor_mean = |film: &prism::film::Film| {
         // The lower third of the image: floor only, in front of the gas.
         let rgb = film.to_rgb(1.0);
@@ -827,10 +837,7 @@ Shape "trianglemesh" "integer indices" [0 1 2 0 2 3] "point3 P" [-50 0 -50  -50 
 "#
         )
     };
-    let mean = |scene: &Scene| {
-        let rgb = render_seeded(scene, 1).to_rgb(1.0);
-        rgb.iter().map(|&p| luminance(p) as f64).sum::<f64>() / rgb.len() as f64
-    };
+    let mean = |scene: &Scene| image_mean(scene, 1);
     let a = mean(&scene(&src(
         r#""sppm" "integer maxdepth" 5 "integer photonsperiteration" 20000 "float radius" 0.1"#,
         256,
@@ -845,31 +852,9 @@ Shape "trianglemesh" "integer indices" [0 1 2 0 2 3] "point3 P" [-50 0 -50  -50 
 /// SPPM counted one level deeper and read 0.244 against volpath's 0.165.)
 #[test]
 fn emission_from_a_medium_counts_below_maxdepth() {
-    let src = |integrator: &str, spp: u32| {
-        format!(
-            r#"LookAt 0 2.5 3  0 0 0  0 1 0
-Camera "perspective" "float fov" 35
-Film "rgb" "integer xresolution" 32 "integer yresolution" 24
-Sampler "independent" "integer pixelsamples" {spp}
-Integrator {integrator}
-WorldBegin
-MakeNamedMedium "gas" "string type" "homogeneous" "rgb sigma_a" [1 1 1] "rgb sigma_s" [0.5 0.5 0.5]
-  "rgb Le" [4 3 2]
-Material "diffuse" "rgb reflectance" [0.6 0.6 0.6]
-Shape "trianglemesh" "integer indices" [0 1 2 0 2 3] "point3 P" [-4 0 -4  -4 0 4  4 0 4  4 0 -4]
-AttributeBegin
-  MediumInterface "gas" ""
-  Material "interface"
-  Translate 0 0.8 0
-  Shape "sphere" "float radius" 0.5
-AttributeEnd
-"#
-        )
-    };
-    let mean = |scene: &Scene| {
-        let rgb = render_seeded(scene, 1).to_rgb(1.0);
-        rgb.iter().map(|&p| luminance(p) as f64).sum::<f64>() / rgb.len() as f64
-    };
+    let diffuse = r#"Material "diffuse" "rgb reflectance" [0.6 0.6 0.6]"#;
+    let src = |integrator: &str, spp: u32| gas_scene(diffuse, integrator, spp);
+    let mean = |scene: &Scene| image_mean(scene, 1);
     let a = mean(&scene(&src(
         r#""sppm" "integer maxdepth" 1 "integer photonsperiteration" 100000 "float radius" 0.05"#,
         64,

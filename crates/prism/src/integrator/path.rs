@@ -135,11 +135,7 @@ pub(crate) fn li_from(
             break;
         };
         beta *= bs.f * (cos / bs.pdf);
-        let pdf_bsdf = if bs.pdf_is_proportional {
-            bsdf.pdf_with_local_wo(wo, bs.wi, TransportMode::Radiance)
-        } else {
-            bs.pdf
-        };
+        let pdf_bsdf = bsdf.mis_pdf(wo, &bs, TransportMode::Radiance);
         any_non_specular |= !bs.is_specular();
         if bs.is_transmission() {
             eta_scale *= bs.eta * bs.eta;

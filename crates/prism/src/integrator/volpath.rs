@@ -347,11 +347,7 @@ pub fn li(
             break;
         };
         beta *= bs.f * (cos / bs.pdf);
-        let pdf_bsdf = if bs.pdf_is_proportional {
-            bsdf.pdf_with_local_wo(wo, bs.wi, TransportMode::Radiance)
-        } else {
-            bs.pdf
-        };
+        let pdf_bsdf = bsdf.mis_pdf(wo, &bs, TransportMode::Radiance);
         r_l = r_u / pdf_bsdf;
         specular_bounce = bs.is_specular();
         any_non_specular |= !specular_bounce;

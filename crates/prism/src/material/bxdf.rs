@@ -491,6 +491,18 @@ impl<'a> Bsdf<'a> {
         Some((bs, cos))
     }
 
+    /// The density a BSDF sample `bs` (from `sample_f_with_local_wo` for `wo`) counts
+    /// with in MIS: its own, or, where that is only proportional to it (the stochastic
+    /// layered BSDFs), `pdf_with_local_wo`'s.
+    #[inline]
+    pub fn mis_pdf(&self, wo: Vec3, bs: &BsdfSample, mode: TransportMode) -> f32 {
+        if bs.pdf_is_proportional {
+            self.pdf_with_local_wo(wo, bs.wi, mode)
+        } else {
+            bs.pdf
+        }
+    }
+
     /// Density of `sample_f` for a world-space `wi`, with `wo` in the local frame.
     #[inline]
     pub fn pdf_with_local_wo(&self, wo: Vec3, wi_render: Vec3, mode: TransportMode) -> f32 {

@@ -74,6 +74,14 @@ impl SampledSpectrum {
     pub fn clamp_zero(self) -> Self {
         Self(self.0.max(Vec4::ZERO))
     }
+    /// Whether the four lanes hold the same value (to within rounding, 1e-6 of the
+    /// largest): a quantity that does not depend on the wavelength.
+    #[inline]
+    pub fn is_uniform(self) -> bool {
+        let (lo, hi) = (self.min_component(), self.max_component());
+        hi - lo <= 1e-6 * hi.abs()
+    }
+
     /// Lane-wise division that yields 0 where the divisor is 0 (pbrt's `SafeDiv`).
     #[inline]
     pub fn safe_div(self, d: Self) -> Self {

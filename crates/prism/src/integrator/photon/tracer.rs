@@ -154,13 +154,6 @@ impl PhotonSources {
     }
 }
 
-/// Whether a spectral quantity is the same at the four lanes (to within rounding).
-#[inline]
-fn lanes_agree(s: SampledSpectrum) -> bool {
-    let (lo, hi) = (s.min_component(), s.max_component());
-    hi - lo <= 1e-6 * hi.abs()
-}
-
 /// The hero lane alone, carrying the four photons' expected power (four times its own);
 /// the other lanes end, and `wl` says so.
 #[inline]
@@ -264,7 +257,7 @@ pub fn trace(
             // In a chromatic medium the other lanes' weights (their coefficients over the
             // hero's, compounded over every collision) are heavy-tailed: the hero goes on
             // alone, with four times its power (unbiased, as at dispersive glass).
-            if !lanes_agree(sigma_t0) {
+            if !sigma_t0.is_uniform() {
                 power = hero_only(power, &mut wl);
             }
             let mut event = None;
@@ -280,7 +273,7 @@ pub fn trace(
                     event = Some(None);
                     false
                 } else if um < p_absorb + p_scatter {
-                    if !lanes_agree(mp.sigma_s) && !narrowed {
+                    if !mp.sigma_s.is_uniform() && !narrowed {
                         power = SampledSpectrum::new([4.0 * power[0], 0.0, 0.0, 0.0]);
                         narrowed = true;
                     }
@@ -368,12 +361,7 @@ pub fn trace(
             if crossings > MAX_CROSSINGS {
                 return;
             }
-            medium = si.media.medium_towards(si.hit.n, ray.d, medium);
-            ray = Ray {
-                o: offset_ray_origin(si.hit.p, si.hit.n, ray.d),
-                d: ray.d,
-                time: ray.time,
-            };
+            (ray, medium) = crate::integrator::through_interface(si, &ray, medium);
             continue;
         };
         crossings = 0;

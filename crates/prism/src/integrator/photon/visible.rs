@@ -378,12 +378,7 @@ pub fn camera_path(
             if crossings > MAX_CROSSINGS {
                 break;
             }
-            medium = si.media.medium_towards(si.hit.n, ray.d, medium);
-            ray = Ray {
-                o: offset_ray_origin(si.hit.p, si.hit.n, ray.d),
-                d: ray.d,
-                time: ray.time,
-            };
+            (ray, medium) = crate::integrator::through_interface(si, &ray, medium);
             continue;
         };
         crossings = 0;
@@ -403,11 +398,7 @@ pub fn camera_path(
             let uc = sampler.get_1d();
             let u = sampler.get_2d();
             if let Some((bs, cos)) = bsdf.sample_f_with_local_wo(wo, uc, u, TransportMode::Radiance) {
-                let pdf_bsdf = if bs.pdf_is_proportional {
-                    bsdf.pdf_with_local_wo(wo, bs.wi, TransportMode::Radiance)
-                } else {
-                    bs.pdf
-                };
+                let pdf_bsdf = bsdf.mis_pdf(wo, &bs, TransportMode::Radiance);
                 let prev = path::PrevVertex {
                     p: si.hit.p,
                     n: bsdf.normal(),
@@ -459,11 +450,7 @@ pub fn camera_path(
             // of the light sample above.
             if let Some((bs, cos)) = bs.as_ref().filter(|_| !direct_photons && closed_form) {
                 let beta_b = beta * bs.f * (*cos / bs.pdf);
-                let pdf_b = if bs.pdf_is_proportional {
-                    bsdf.pdf_with_local_wo(wo, bs.wi, TransportMode::Radiance)
-                } else {
-                    bs.pdf
-                };
+                let pdf_b = bsdf.mis_pdf(wo, &bs, TransportMode::Radiance);
                 let next = si.media.medium_towards(si.hit.n, bs.wi, medium);
                 let from = (si, bsdf.normal(), ray.time);
                 // A specular lobe (a smooth coating over a diffuse base) is no light
@@ -500,11 +487,7 @@ pub fn camera_path(
             break;
         };
         beta *= bs.f * (cos / bs.pdf);
-        let pdf_b = if bs.pdf_is_proportional {
-            bsdf.pdf_with_local_wo(wo, bs.wi, TransportMode::Radiance)
-        } else {
-            bs.pdf
-        };
+        let pdf_b = bsdf.mis_pdf(wo, &bs, TransportMode::Radiance);
         steps.push(Step::Surface {
             si: *si,
             ns,
@@ -631,8 +614,7 @@ fn emission_along(
             scene.materials[si.material as usize].resolve(&ctx),
             Material::Interface
         ) {
-            medium = si.media.medium_towards(si.hit.n, ray.d, medium);
-            ray.o = offset_ray_origin(si.hit.p, si.hit.n, ray.d);
+            (ray, medium) = crate::integrator::through_interface(si, &ray, medium);
             continue;
         }
         let Some(li) = si.area_light else {
@@ -661,8 +643,7 @@ fn chain_weight(
     steps: &[Step],
     lambda: &SampledWavelengths,
 ) -> Option<ChainWeight> {
-    let (lo, hi) = (beta.min_component(), beta.max_component());
-    if hi - lo <= 1e-6 * hi.abs() {
+    if beta.is_uniform() {
         return Some(ChainWeight::Flat(beta[0]));
     }
     let hero = lambda.lambda()[0];
