@@ -294,7 +294,11 @@ fn summary(w: u32, h: u32, s: &RenderStats) -> String {
             p.photons_emitted as f64 / p.photon_seconds.max(1e-9) / 1e6,
             p.photon_seconds,
             p.surface_photons,
-            p.volume_photons,
+            if p.beams > 0 {
+                format!("{} beams", p.beams)
+            } else {
+                p.volume_photons.to_string()
+            },
             p.map_bytes as f64 / (1024.0 * 1024.0),
         ));
         if p.dispersive > 0 {

@@ -43,6 +43,7 @@ fn photons(scene: &Scene, seed: u64) -> (Vec<Photon>, Vec<Photon>) {
                     trace(scene, &e, &mut rng, 8, false, |store, ph| match store {
                         Store::Surface => s.push(ph),
                         Store::Volume => v.push(ph),
+                        Store::Beam { .. } => {}
                     });
                 }
             }
@@ -128,7 +129,12 @@ fn main() {
         // visible points), one per pixel.
         let (others, _) = photons(&scene, 2);
         let step = (others.len() / QUERIES).max(1);
-        let queries: Vec<Vec3> = others.iter().step_by(step).take(QUERIES).map(|p| p.p).collect();
+        let queries: Vec<Vec3> = others
+            .iter()
+            .step_by(step)
+            .take(QUERIES)
+            .map(|p| p.p)
+            .collect();
         let n = surface.len();
         let sum_tree = |t: &PhotonTree, r: f32| -> (f64, usize) {
             queries
@@ -151,7 +157,11 @@ fn main() {
         let tree = PhotonTree::build(surface.clone());
         let mut row = format!("| {name} | {n} | box tree (prism) | {:.1} |", build * 1e3);
         for r in [0.01f32, 0.04] {
-            let t = best(&|| seconds(|| { black_box(sum_tree(&tree, r)); }));
+            let t = best(&|| {
+                seconds(|| {
+                    black_box(sum_tree(&tree, r));
+                })
+            });
             row += &format!(" {:.1} | {} |", t * 1e3, sum_tree(&tree, r).1);
         }
         println!("{row}");
@@ -159,10 +169,17 @@ fn main() {
         // kiddo.
         let points: Vec<[f32; 3]> = surface.iter().map(|p| p.p.to_array()).collect();
         let build = best(&|| {
-            seconds(|| drop(black_box(ImmutableKdTree::<f32, 3>::new_from_slice(&points).unwrap())))
+            seconds(|| {
+                drop(black_box(
+                    ImmutableKdTree::<f32, 3>::new_from_slice(&points).unwrap(),
+                ))
+            })
         });
         let kd = ImmutableKdTree::<f32, 3>::new_from_slice(&points).unwrap();
-        let mut row = format!("| {name} | {n} | kiddo ImmutableKdTree | {:.1} |", build * 1e3);
+        let mut row = format!(
+            "| {name} | {n} | kiddo ImmutableKdTree | {:.1} |",
+            build * 1e3
+        );
         for r in [0.01f32, 0.04] {
             let run = || -> (f64, usize) {
                 queries
@@ -181,7 +198,11 @@ fn main() {
                     })
                     .reduce(|| (0.0, 0), |a, b| (a.0 + b.0, a.1 + b.1))
             };
-            let t = best(&|| seconds(|| { black_box(run()); }));
+            let t = best(&|| {
+                seconds(|| {
+                    black_box(run());
+                })
+            });
             row += &format!(" {:.1} | {} |", t * 1e3, run().1);
         }
         println!("{row}");
@@ -191,7 +212,9 @@ fn main() {
         let mut builds = Vec::new();
         let mut cols = String::new();
         for r in [0.01f32, 0.04] {
-            builds.push(best(&|| seconds(|| drop(black_box(HashGrid::build(surface.clone(), 2.0 * r))))));
+            builds.push(best(&|| {
+                seconds(|| drop(black_box(HashGrid::build(surface.clone(), 2.0 * r))))
+            }));
             let grid = HashGrid::build(surface.clone(), 2.0 * r);
             let run = || -> (f64, usize) {
                 queries
@@ -206,7 +229,11 @@ fn main() {
                     })
                     .reduce(|| (0.0, 0), |a, b| (a.0 + b.0, a.1 + b.1))
             };
-            let t = best(&|| seconds(|| { black_box(run()); }));
+            let t = best(&|| {
+                seconds(|| {
+                    black_box(run());
+                })
+            });
             cols += &format!(" {:.1} | {} |", t * 1e3, run().1);
         }
         row += &format!(" {:.1} / {:.1} |{cols}", builds[0] * 1e3, builds[1] * 1e3);

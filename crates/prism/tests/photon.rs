@@ -91,7 +91,10 @@ fn photon_irradiance_under_a_point_light() {
     let frac = photons.len() as f64 / n as f64;
     let want = omega / (4.0 * std::f64::consts::PI);
     // Binomial standard error: sqrt(p (1 - p) / n), about 3.5e-4.
-    assert!((frac - want).abs() < 5.0 * (want * (1.0 - want) / n as f64).sqrt(), "{frac} {want}");
+    assert!(
+        (frac - want).abs() < 5.0 * (want * (1.0 - want) / n as f64).sqrt(),
+        "{frac} {want}"
+    );
     assert!(photons.iter().all(|p| p.depth == 0));
     let tree = PhotonTree::build(photons);
     let i_y = point_intensity_y(&scene);
@@ -113,12 +116,18 @@ fn photon_irradiance_under_a_point_light() {
         let want = disk_irradiance(i_y, x as f64, r as f64);
         // The sum's standard error (a compound count): sqrt(sum of squares).
         let se = sum2.sqrt() / sum;
-        assert!(se < 0.005, "x {x}: relative standard error {se} ({k} photons)");
+        assert!(
+            se < 0.005,
+            "x {x}: relative standard error {se} ({k} photons)"
+        );
         assert!(
             (est / want - 1.0).abs() < 0.02,
             "x {x}: photon estimate {est}, irradiance {want} ({k} photons)"
         );
-        eprintln!("x {x}: estimate / irradiance {} (se {se}, {k} photons)", est / want);
+        eprintln!(
+            "x {x}: estimate / irradiance {} (se {se}, {k} photons)",
+            est / want
+        );
     }
 }
 
@@ -188,7 +197,10 @@ Integrator "sppm" "integer maxdepth" 1 "integer photonsperiteration" 100000 "flo
 #[test]
 fn the_photon_map_estimates_the_plane_under_a_point_light() {
     let res = 32;
-    for gather in [r#""float radius" 0.05"#, r#""float radius" 0.5 "integer nearest" 50"#] {
+    for gather in [
+        r#""float radius" 0.05"#,
+        r#""float radius" 0.5 "integer nearest" 50"#,
+    ] {
         let head = format!(
             r#"LookAt 0 3 0  0 0 0  0 0 1
 Camera "orthographic" "float screenwindow" [-1 1 -1 1]
@@ -297,7 +309,10 @@ fn peer_sppm(name: &str, iterations: u32) -> Option<(Pixels, Pixels)> {
         peers.join(format!("refs/{name}.exr")),
     );
     if !file.exists() || !reference.exists() {
-        eprintln!("skipped: no peer harness at {} (set PRISM_PEERS)", peers.display());
+        eprintln!(
+            "skipped: no peer harness at {} (set PRISM_PEERS)",
+            peers.display()
+        );
         return None;
     }
     let text = std::fs::read_to_string(&file).unwrap();
@@ -319,7 +334,9 @@ fn peer_sppm(name: &str, iterations: u32) -> Option<(Pixels, Pixels)> {
         resolution: Some((64, 64)),
         ..Default::default()
     };
-    let scene = try_load_in(&text, &peers.join("scenes"), opts).unwrap().scene;
+    let scene = try_load_in(&text, &peers.join("scenes"), opts)
+        .unwrap()
+        .scene;
     let film = render_seeded(&scene, 0);
     let r = prism::imageio::read_exr(&reference).unwrap();
     assert_eq!((r.width, r.height), (256, 256));
@@ -374,12 +391,21 @@ fn sppm_converges_to_the_peer_references() {
     let (r16, e16) = compare(&c16, &reference);
     let (r64, e64) = compare(&c64, &reference);
     eprintln!("cornell: 16 iterations {r16:.4} relMSE {e16:.5}; 64: {r64:.4} relMSE {e64:.5}");
-    assert!((r64 - 1.0).abs() < 0.01, "cornell mean luminance ratio {r64}");
-    assert!(e64 < 0.5 * e16, "relMSE {e16} at 16 iterations, {e64} at 64");
+    assert!(
+        (r64 - 1.0).abs() < 0.01,
+        "cornell mean luminance ratio {r64}"
+    );
+    assert!(
+        e64 < 0.5 * e16,
+        "relMSE {e16} at 16 iterations, {e64} at 64"
+    );
     let (f64_, fog_ref) = peer_sppm("cornell-fog", 64).unwrap();
     let (rf, ef) = compare(&f64_, &fog_ref);
     eprintln!("cornell-fog: 64 iterations {rf:.4} relMSE {ef:.5}");
-    assert!((rf - 1.0).abs() < 0.01, "cornell-fog mean luminance ratio {rf}");
+    assert!(
+        (rf - 1.0).abs() < 0.01,
+        "cornell-fog mean luminance ratio {rf}"
+    );
 }
 
 /// The same scene, seed and iterations give the same SPPM image for 1 and 3 threads
@@ -432,19 +458,40 @@ WorldBegin
 LightSource "point"
 "#;
     assert_error_at(grid, "Integrator", &["sppm", "rgbgrid"]);
-    let spectral = "Film \"spectral\"\nIntegrator \"photonmap\"\nWorldBegin\nLightSource \"point\"\n";
+    let spectral =
+        "Film \"spectral\"\nIntegrator \"photonmap\"\nWorldBegin\nLightSource \"point\"\n";
     assert_error_at(spectral, "Integrator", &["photonmap", "spectral film"]);
     let moving = "Integrator \"sppm\"\nWorldBegin\nActiveTransform EndTime\nTranslate 1 0 0\nActiveTransform All\nLightSource \"point\"\n";
     assert_error_at(moving, "Integrator", &["sppm", "moving light"]);
     let radius = "Integrator \"sppm\" \"float radius\" -1\nWorldBegin\n";
     assert_error_at(radius, "\"float radius\"", &["radius", "positive"]);
     let count = "Integrator \"sppm\" \"integer photonsperiteration\" 0\nWorldBegin\n";
-    assert_error_at(count, "\"integer photonsperiteration\"", &["photonsperiteration"]);
+    assert_error_at(
+        count,
+        "\"integer photonsperiteration\"",
+        &["photonsperiteration"],
+    );
     // pbrt-v4's parameters are taken, and photonmap's are its own.
     load("Integrator \"sppm\" \"integer maxdepth\" 3 \"integer photonsperiteration\" -1 \"float radius\" 0.5 \"integer seed\" 7\nWorldBegin\n");
     load("Integrator \"photonmap\" \"integer photons\" 1000 \"float radius\" 0.5\nWorldBegin\n");
     let wrong = "Integrator \"photonmap\" \"integer photonsperiteration\" 5\nWorldBegin\n";
-    assert_error_at(wrong, "\"integer photonsperiteration\"", &["unknown parameter"]);
+    assert_error_at(
+        wrong,
+        "\"integer photonsperiteration\"",
+        &["unknown parameter"],
+    );
+    // prism's own: the volume estimator, the beams' share of photon paths, the final
+    // gather (the photon map's only).
+    load("Integrator \"sppm\" \"string volumeestimator\" \"beams\" \"integer beampaths\" 100\nWorldBegin\n");
+    load("Integrator \"photonmap\" \"string volumeestimator\" \"points\" \"integer finalgather\" 16\nWorldBegin\n");
+    let est = "Integrator \"sppm\" \"string volumeestimator\" \"rays\"\nWorldBegin\n";
+    assert_error_at(est, "\"string volumeestimator\"", &["points", "beams"]);
+    let paths = "Integrator \"sppm\" \"integer beampaths\" -2\nWorldBegin\n";
+    assert_error_at(paths, "\"integer beampaths\"", &["beampaths"]);
+    let fg = "Integrator \"photonmap\" \"integer finalgather\" -1\nWorldBegin\n";
+    assert_error_at(fg, "\"integer finalgather\"", &["finalgather"]);
+    let fg = "Integrator \"sppm\" \"integer finalgather\" 4\nWorldBegin\n";
+    assert_error_at(fg, "\"integer finalgather\"", &["unknown parameter"]);
 }
 
 /// A floor, a glass ball under a point light, and `extra` (the mirror, or the mirror
@@ -544,7 +591,10 @@ AttributeEnd"#;
     // The caustic is tens of times brighter than the floor around it.
     assert!(b > 20.0, "light tracing's caustic ratio {b}");
     assert!(se < 0.02 * b, "standard error {se} of {b}");
-    assert!((a - b).abs() < 4.0 * se, "sppm {a} +- {sa}, lightpath {b} +- {sb}");
+    assert!(
+        (a - b).abs() < 4.0 * se,
+        "sppm {a} +- {sa}, lightpath {b} +- {sb}"
+    );
 }
 
 /// Refraction of the unit direction `d` at a surface of unit normal `n` (facing the
@@ -579,7 +629,11 @@ fn meet(o: [f64; 2], d: [f64; 2], a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
 fn a_prism_spreads_the_beam_where_snells_law_puts_each_colour() {
     let eta = |l: f64| 1.60 - 0.10 * (l - 450.0) / 200.0;
     // The prism's cross-section (x, y), extruded over z in [-0.3, 0.3].
-    let (b1, b2, apex) = ([-0.25, -0.2], [0.25, -0.2], [0.0, -0.2 + 0.25 * 3f64.sqrt()]);
+    let (b1, b2, apex) = (
+        [-0.25, -0.2],
+        [0.25, -0.2],
+        [0.0, -0.2 + 0.25 * 3f64.sqrt()],
+    );
     let mid = [(b1[0] + apex[0]) / 2.0, (b1[1] + apex[1]) / 2.0];
     let a20 = 20f64.to_radians();
     let d0 = [a20.cos(), a20.sin()];
@@ -658,24 +712,20 @@ AttributeEnd
         }
         let (got, want) = (sj / s, row_of(y));
         eprintln!("{l} nm: spot at row {got:.2}, Snell's law {want:.2} (column {im})");
-        assert!((got - want).abs() < 1.0, "{l} nm: row {got}, Snell's law {want}");
+        assert!(
+            (got - want).abs() < 1.0,
+            "{l} nm: row {got}, Snell's law {want}"
+        );
         assert!((im - 32).abs() <= 1, "{l} nm: column {im}");
     }
     assert!((row_of(y450) - row_of(y650)).abs() > 15.0);
 }
 
-/// A density grid (a smoke plume over a ground plane, under an area light and a sky):
-/// SPPM, whose camera rays integrate the grid's density numerically, agrees with the
-/// volumetric path tracer in mean luminance over the image (within 2 %) and over its
-/// lower half, the plume and its shadow (within 4 %). Noise, measured over five seeds:
-/// one SPPM render's means vary by 0.75 % (image) and 1.7 % (lower half), one volpath
-/// render's by 0.25 % and 0.4 %; the test averages four SPPM seeds, so the tolerances
-/// are four combined standard deviations (0.45 % and 0.94 %).
-#[test]
-fn sppm_renders_a_density_grid_as_volpath_does() {
-    let smoke = |integrator: &str, spp: u32| {
-        format!(
-            r#"LookAt 0.2 1.1 4.6  0 0.8 0  0 1 0
+/// Smoke in a uniform grid of varying density over a floor, lit by a warm area light
+/// and a dim sky; 40x32 pixels.
+fn smoke_scene(integrator: &str, spp: u32) -> String {
+    format!(
+        r#"LookAt 0.2 1.1 4.6  0 0.8 0  0 1 0
 Camera "perspective" "float fov" 38
 Film "rgb" "integer xresolution" 40 "integer yresolution" 32
 Sampler "independent" "integer pixelsamples" {spp}
@@ -703,8 +753,12 @@ AttributeBegin
     "point3 P" [ -1 -1 -1  1 -1 -1  1 1 -1  -1 1 -1  -1 -1 1  1 -1 1  1 1 1  -1 1 1 ]
 AttributeEnd
 "#
-        )
-    };
+    )
+}
+
+/// SPPM with `params` (4 seeds) against volpath (256 spp), the mean luminance of the
+/// image within 2.4 % and of its lower half within 4.4 %.
+fn smoke_against_volpath(params: &str) {
     let mean = |film: &prism::film::Film, rows: std::ops::Range<usize>| {
         let rgb = film.to_rgb(1.0);
         let px: Vec<f64> = rows
@@ -713,19 +767,50 @@ AttributeEnd
             .collect();
         px.iter().sum::<f64>() / px.len() as f64
     };
-    let sppm = scene(&smoke(
-        r#""sppm" "integer maxdepth" 8 "integer photonsperiteration" 200000 "float radius" 0.03"#,
+    let sppm = scene(&smoke_scene(
+        &format!(r#""sppm" "integer maxdepth" 8 {params}"#),
         32,
     ));
-    let vol = scene(&smoke(r#""volpath" "integer maxdepth" 8"#, 256));
+    let vol = scene(&smoke_scene(r#""volpath" "integer maxdepth" 8"#, 256));
     let runs: Vec<prism::film::Film> = (1..5).map(|seed| render_seeded(&sppm, seed)).collect();
     let b = render_seeded(&vol, 1);
-    for (what, rows, tol) in [("image", 0..32, 0.02), ("lower half", 16..32, 0.04)] {
+    for (what, rows, tol) in [("image", 0..32, 0.024), ("lower half", 16..32, 0.044)] {
         let ma = runs.iter().map(|a| mean(a, rows.clone())).sum::<f64>() / runs.len() as f64;
         let mb = mean(&b, rows);
-        eprintln!("{what}: sppm {ma:.5}, volpath {mb:.5}, ratio {:.4}", ma / mb);
-        assert!((ma / mb - 1.0).abs() < tol, "{what}: sppm {ma}, volpath {mb}");
+        eprintln!(
+            "{what}: sppm {ma:.5}, volpath {mb:.5}, ratio {:.4}",
+            ma / mb
+        );
+        assert!(
+            (ma / mb - 1.0).abs() < tol,
+            "{what}: sppm {ma}, volpath {mb}"
+        );
     }
+}
+
+/// A density grid (a smoke plume over a ground plane, under an area light and a sky):
+/// SPPM, whose camera rays integrate the grid's density numerically, agrees with the
+/// volumetric path tracer in mean luminance over the image (within 2.4 %) and over its
+/// lower half, the plume and its shadow (within 4.4 %). Noise, measured over six seeds:
+/// one SPPM render's means vary by 1.04 % (image) and 2.0 % (lower half), one volpath
+/// render's by 0.22 % and 0.40 %; the test averages four SPPM seeds, so the tolerances
+/// are four combined standard deviations (0.56 % and 1.07 %). The six seeds' means sat
+/// 0.5 % and 0.3 % below volpath's.
+#[test]
+fn sppm_renders_a_density_grid_as_volpath_does() {
+    smoke_against_volpath(r#""integer photonsperiteration" 200000 "float radius" 0.03"#);
+}
+
+/// The same with photon beams: short beams (to the next collision that delta tracking
+/// finds), the scattering coefficient taken at the camera ray's point of closest
+/// approach, a fifth of the photon paths leaving beams. Noise over six seeds: 0.95 %
+/// and 1.7 % per render, so four combined standard deviations are 2.1 % and 3.8 %; the
+/// means sat 0.3 % and 0.2 % below volpath's.
+#[test]
+fn photon_beams_render_a_density_grid_as_volpath_does() {
+    smoke_against_volpath(
+        r#""integer photonsperiteration" 200000 "float radius" 0.03 "string volumeestimator" "beams" "integer beampaths" 40000"#,
+    );
 }
 
 /// A glowing gas (a homogeneous medium with emission, inside a sphere of interface, so
@@ -738,7 +823,12 @@ AttributeEnd
 /// 4 % is over four combined standard deviations (0.9 %).
 #[test]
 fn an_emissive_medium_emits_photons() {
-    emissive_gas_over("Material \"diffuse\" \"rgb reflectance\" [0.6 0.6 0.6]", true, 16, 0.04);
+    emissive_gas_over(
+        "Material \"diffuse\" \"rgb reflectance\" [0.6 0.6 0.6]",
+        true,
+        16,
+        0.04,
+    );
 }
 
 /// The same gas over a rough metal floor, with the direct light left to next-event
@@ -805,10 +895,18 @@ fn emissive_gas_over(floor: &str, direct_photons: bool, iterations: u32, tol: f6
     ));
     assert!(sppm.lights.iter().any(|l| matches!(l, Light::Volume(_))));
     let vol = scene(&src(r#""volpath" "integer maxdepth" 3"#, 64));
-    let mean = |scene: &Scene| (1..5).map(|s| floor_mean(&render_seeded(scene, s))).sum::<f64>() / 4.0;
+    let mean = |scene: &Scene| {
+        (1..5)
+            .map(|s| floor_mean(&render_seeded(scene, s)))
+            .sum::<f64>()
+            / 4.0
+    };
     let (a, b) = (mean(&sppm), mean(&vol));
     eprintln!("floor: sppm {a:.5}, volpath {b:.5}, ratio {:.4}", a / b);
-    assert!(b > 0.0 && (a / b - 1.0).abs() < tol, "sppm {a}, volpath {b}");
+    assert!(
+        b > 0.0 && (a / b - 1.0).abs() < tol,
+        "sppm {a}, volpath {b}"
+    );
 }
 
 /// A smooth coating over a diffuse base (`coateddiffuse`, roughness 0) is a gather
@@ -878,12 +976,107 @@ Integrator "sppm" "integer maxdepth" 3 "integer photonsperiteration" 5000 "float
             seed,
             time_limit: None,
         };
-        let (film, stats) = prism::render::render(&s, &opts, &|_, _| {}, &std::sync::atomic::AtomicBool::new(false));
+        let (film, stats) = prism::render::render(
+            &s,
+            &opts,
+            &|_, _| {},
+            &std::sync::atomic::AtomicBool::new(false),
+        );
         (film.pixels.len(), stats.photons.unwrap().surface_photons)
     };
     // The scene's own seed is 0: rendering with seeds 0, 1 and 2 gives three photon maps.
     let (a, b, c) = (stored(0), stored(1), stored(2));
-    assert!(a.1 != b.1 || b.1 != c.1, "photon counts {} {} {}", a.1, b.1, c.1);
+    assert!(
+        a.1 != b.1 || b.1 != c.1,
+        "photon counts {} {} {}",
+        a.1,
+        b.1,
+        c.1
+    );
     // And the same seed gives the same photons.
     assert_eq!(stored(1).1, b.1);
+}
+
+/// A small Cornell box with a glass ball under an area light; 32x32 pixels.
+fn glass_box(integrator: &str, spp: u32) -> String {
+    format!(
+        r#"LookAt 0 0 3.9  0 0 0  0 1 0
+Camera "perspective" "float fov" 39
+Film "rgb" "integer xresolution" 32 "integer yresolution" 32
+Sampler "independent" "integer pixelsamples" {spp}
+Integrator {integrator}
+WorldBegin
+Material "diffuse" "rgb reflectance" [0.8 0.7 0.65]
+Shape "trianglemesh" "integer indices" [0 1 2 0 2 3] "point3 P" [-1 -1 1  1 -1 1  1 -1 -1  -1 -1 -1]
+Shape "trianglemesh" "integer indices" [0 1 2 0 2 3] "point3 P" [-1 1 -1  1 1 -1  1 1 1  -1 1 1]
+Shape "trianglemesh" "integer indices" [0 1 2 0 2 3] "point3 P" [-1 -1 -1  1 -1 -1  1 1 -1  -1 1 -1]
+AttributeBegin
+  Material "diffuse" "rgb reflectance" [0.6 0.05 0.05]
+  Shape "trianglemesh" "integer indices" [0 1 2 0 2 3] "point3 P" [-1 -1 1  -1 -1 -1  -1 1 -1  -1 1 1]
+AttributeEnd
+AttributeBegin
+  Material "diffuse" "rgb reflectance" [0.1 0.4 0.08]
+  Shape "trianglemesh" "integer indices" [0 1 2 0 2 3] "point3 P" [1 -1 -1  1 -1 1  1 1 1  1 1 -1]
+AttributeEnd
+AttributeBegin
+  AreaLightSource "diffuse" "rgb L" [12 12 12]
+  Shape "trianglemesh" "integer indices" [0 1 2 0 2 3] "point3 P" [-0.25 0.99 -0.25  0.25 0.99 -0.25  0.25 0.99 0.25  -0.25 0.99 0.25]
+AttributeEnd
+AttributeBegin
+  Material "dielectric" "float eta" 1.5
+  Translate 0.2 -0.6 0.1
+  Shape "sphere" "float radius" 0.4
+AttributeEnd
+"#
+    )
+}
+
+/// The photon map's final gather splits the light at its gather point three ways:
+/// direct light by next-event estimation, caustics (light through the ball) from the
+/// caustic photons there, and everything else through gather rays to the photons at
+/// the next diffuse surface (direct photons included). A glass ball in a box renders as
+/// the path tracer does, with the final gather and without it, in mean luminance below
+/// the light (at the light's edge 16 samples per pixel are too few for a mean) and on
+/// the floor, where the ball's caustic is.
+///
+/// Noise, measured over six seeds: one photon-map render's mean
+/// varies by 0.55 % there and by 1.0 % on the floor (with or without the final gather),
+/// one path-traced render's (1024 spp) by 0.30 % and 0.47 %; the test averages two
+/// photon-map seeds, so four combined standard deviations are 2.0 % and 3.4 %. The six
+/// seeds' means agreed with the path tracer's within 0.3 %.
+#[test]
+fn the_final_gather_counts_each_path_once() {
+    let lum = |film: &prism::film::Film, rows: std::ops::Range<usize>| {
+        let rgb = film.to_rgb(1.0);
+        let px: Vec<f64> = rows
+            .flat_map(|y| (0..32).map(move |x| y * 32 + x))
+            .map(|i| luminance(rgb[i]) as f64)
+            .collect();
+        px.iter().sum::<f64>() / px.len() as f64
+    };
+    let path = render_seeded(
+        &scene(&glass_box(r#""path" "integer maxdepth" 8"#, 1024)),
+        1,
+    );
+    for fg in [0, 8] {
+        let pm = scene(&glass_box(
+            &format!(
+                r#""photonmap" "integer maxdepth" 8 "integer photons" 400000 "float radius" 0.03 "integer finalgather" {fg}"#
+            ),
+            16,
+        ));
+        let runs: Vec<prism::film::Film> = (1..3).map(|s| render_seeded(&pm, s)).collect();
+        for (what, rows, tol) in [("below the light", 8..32, 0.02), ("floor", 24..32, 0.034)] {
+            let a = runs.iter().map(|f| lum(f, rows.clone())).sum::<f64>() / 2.0;
+            let b = lum(&path, rows);
+            eprintln!(
+                "final gather {fg}, {what}: photonmap {a:.5}, path {b:.5}, ratio {:.4}",
+                a / b
+            );
+            assert!(
+                (a / b - 1.0).abs() < tol,
+                "final gather {fg}, {what}: {a} against {b}"
+            );
+        }
+    }
 }

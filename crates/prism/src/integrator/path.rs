@@ -40,7 +40,16 @@ pub fn li(
         pdf_bsdf: 1.0,
         specular: true,
     };
-    li_from(scene, ray, SampledSpectrum::ONE, prev, 0, lambda, sampler, rays)
+    li_from(
+        scene,
+        ray,
+        SampledSpectrum::ONE,
+        prev,
+        0,
+        lambda,
+        sampler,
+        rays,
+    )
 }
 
 /// `li` for a path that already has `depth` scattering vertices, the last `prev`, and

@@ -84,9 +84,7 @@ impl Light {
                 let ls = il.sample_li(il.scene_center, u_dir, lambda, false)?;
                 infinite_le(ls, il.scene_center, il.scene_radius, u_pos, time)?
             }
-            Light::Moving(_)
-            | Light::MovingArea(_)
-            | Light::Volume(_) => return None,
+            Light::Moving(_) | Light::MovingArea(_) | Light::Volume(_) => return None,
         };
         (s.pdf_pos > 0.0 && s.pdf_dir > 0.0 && !s.l.is_zero()).then_some(s)
     }
@@ -478,8 +476,8 @@ mod tests {
     #[test]
     fn infinite_lights_emit_their_power_through_the_scene_disk() {
         use crate::imageio::RgbImage;
-        let bounds = Bounds3::from_point(Vec3::new(-1.0, 0.0, 2.0))
-            .union_point(Vec3::new(3.0, 1.0, 4.0));
+        let bounds =
+            Bounds3::from_point(Vec3::new(-1.0, 0.0, 2.0)).union_point(Vec3::new(3.0, 1.0, 4.0));
         let mut uniform = Light::UniformInfinite(super::super::UniformInfiniteLight {
             l: Spectrum::Constant(0.7),
             scale: 2.0,
@@ -490,7 +488,11 @@ mod tests {
         let (w, h) = (16, 8);
         let pixels = (0..w * h)
             .map(|i| {
-                let v = if i % w < 3 && i / w < 2 { 40.0 } else { 0.5 + (i % 7) as f32 * 0.1 };
+                let v = if i % w < 3 && i / w < 2 {
+                    40.0
+                } else {
+                    0.5 + (i % 7) as f32 * 0.1
+                };
                 [v, 0.8 * v, 0.6 * v]
             })
             .collect();
@@ -499,14 +501,13 @@ mod tests {
             height: h as u32,
             pixels,
         };
-        let mut map = Light::ImageInfinite(std::sync::Arc::new(
-            super::super::ImageInfiniteLight::new(
+        let mut map =
+            Light::ImageInfinite(std::sync::Arc::new(super::super::ImageInfiniteLight::new(
                 Transform::rotate(-90.0, Vec3::X).unwrap(),
                 &image,
                 super::super::EnvMapping::Equirect,
                 1.5,
-            ),
-        ));
+            )));
         for l in [&mut uniform, &mut map] {
             l.preprocess(&bounds);
             check_power(l, &Shapes::default());

@@ -96,9 +96,7 @@ mod tests {
     fn density_integrates_to_one_and_lines_are_hit() {
         let line = Spectrum::from_pairs(&[(588.0, 0.0), (589.0, 1.0), (590.0, 0.0)]);
         let w = EmissionWavelengths::of_light(&point(line));
-        let total: f32 = (0..BINS)
-            .map(|i| w.pdf(LAMBDA_MIN + i as f32 + 0.5))
-            .sum();
+        let total: f32 = (0..BINS).map(|i| w.pdf(LAMBDA_MIN + i as f32 + 0.5)).sum();
         assert!((total - 1.0).abs() < 1e-4, "{total}");
         let n = 10_000;
         let mut on_line = 0;
@@ -122,7 +120,10 @@ mod tests {
         use crate::spectrum::named::named_spectrum;
         let spectra = [
             ("prism-lps", named_spectrum("prism-lps").unwrap()),
-            ("prism-red-green", named_spectrum("prism-red-green").unwrap()),
+            (
+                "prism-red-green",
+                named_spectrum("prism-red-green").unwrap(),
+            ),
             ("blackbody 3000 K", Spectrum::blackbody(3000.0)),
         ];
         let n = 200_000;

@@ -131,6 +131,12 @@ impl DensityMedium {
         (self.sigma_a.sample(lambda) + self.sigma_s.sample(lambda)) * self.sigma_scale
     }
 
+    /// sigma_s over the density, the same everywhere.
+    #[inline]
+    pub fn scattering_per_density(&self, lambda: &SampledWavelengths) -> SampledSpectrum {
+        self.sigma_s.sample(lambda) * self.sigma_scale
+    }
+
     /// The density at the world point `p`.
     #[inline]
     pub fn density_at(&self, p: Vec3) -> f32 {

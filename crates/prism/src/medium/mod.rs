@@ -192,6 +192,19 @@ impl Medium {
         }
     }
 
+    /// The scattering coefficient per unit density, for the media
+    /// `extinction_per_density` admits.
+    #[inline]
+    pub fn scattering_per_density(&self, lambda: &SampledWavelengths) -> Option<SampledSpectrum> {
+        match self {
+            Medium::Homogeneous(_) | Medium::Sampled(_) => {
+                Some(self.properties(Vec3::ZERO, lambda).sigma_s)
+            }
+            Medium::Density(m) => Some(m.scattering_per_density(lambda)),
+            Medium::Rgb(_) => None,
+        }
+    }
+
     /// The density factor of `extinction_per_density` at `p` (1 in a homogeneous medium).
     #[inline]
     pub fn density_at(&self, p: Vec3) -> f32 {

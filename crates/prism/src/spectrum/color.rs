@@ -206,7 +206,10 @@ mod tests {
             let want = sampled_to_linear_srgb(SampledSpectrum::splat(2.5), &lambda);
             let got = wavelength_to_linear_srgb(l).map(|c| c * 2.5);
             for c in 0..3 {
-                assert!((want[c] - got[c]).abs() <= 1e-6 * want[c].abs().max(1e-3), "{l}");
+                assert!(
+                    (want[c] - got[c]).abs() <= 1e-6 * want[c].abs().max(1e-3),
+                    "{l}"
+                );
             }
         }
         assert_eq!(wavelength_to_linear_srgb(359.0), [0.0; 3]);

@@ -28,6 +28,7 @@
 //! path (from media, below D scattering events). Every light path of at most D scattering vertices is
 //! then found exactly once, as by the path tracers.
 
+pub mod beams;
 pub mod sppm;
 pub mod tracer;
 pub mod tree;
@@ -52,6 +53,11 @@ pub struct Photon {
     pub power: SampledSpectrum,
     /// Scattering events (surface or medium) on the photon's path before this one.
     pub depth: u16,
+    /// Every one of them was at a surface without a diffuse lobe (specular or glossy
+    /// only), none in a medium: the light a final gather takes from the photons at the
+    /// gather point itself (Jensen's caustic map; the other photons reach it through
+    /// its gather rays).
+    pub caustic: bool,
     /// The medium it was in (vacuum for surface photons).
     pub medium: MediumId,
     /// A volume photon's medium's extinction per unit density at each wavelength

@@ -24,9 +24,10 @@
 //! "photonmap" is the same estimator with one photon map: a single photon pass of
 //! `photons` photons, gathered at a fixed radius by every camera sample.
 
+use super::beams::{Beam, BeamMap};
 use super::tracer::{lanes, trace, PhotonSources, Store};
 use super::tree::PhotonTree;
-use super::visible::{camera_path, CameraPath, ChainWeight};
+use super::visible::{camera_path, CameraPath, ChainWeight, VisiblePoint};
 use super::Photon;
 use crate::film::{Film, FilterSampler};
 use crate::integrator::RayCounter;
@@ -68,6 +69,27 @@ pub struct PhotonSettings {
     /// The photon map's gather radius from the k nearest photon paths (at most
     /// `radius`); 0 for the fixed radius.
     pub nearest: u32,
+    /// How camera rays gather light in media.
+    pub volume: VolumeEstimator,
+    /// The photon map's final gather: rays per camera sample from its gather point to
+    /// the photons at the next diffuse surface (0: the photons at the gather point
+    /// itself).
+    pub final_gather: u32,
+    /// With beams: how many of a pass's photon paths leave beams (the first ones, their
+    /// beams' power scaled by `photons` over this); 0 for all of them. A beam brings
+    /// light to many more camera rays than a photon does, so far fewer are needed, and
+    /// the surfaces keep every path's photons.
+    pub beam_paths: u64,
+}
+
+/// The estimate of in-scattered light along camera rays in media.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum VolumeEstimator {
+    /// The beam radiance estimate over photons stored at scattering events (Jarosz et
+    /// al. 2008), a 2D kernel of the gather radius around the ray.
+    Points,
+    /// Photon beams (`beams.rs`): the photons' stretches of medium, a 1D kernel.
+    Beams,
 }
 
 impl Default for PhotonSettings {
@@ -79,6 +101,9 @@ impl Default for PhotonSettings {
             progressive: true,
             direct_photons: false,
             nearest: 0,
+            volume: VolumeEstimator::Points,
+            beam_paths: 0,
+            final_gather: 0,
         }
     }
 }
@@ -106,6 +131,8 @@ pub struct PhotonStats {
     pub photons_emitted: u64,
     pub surface_photons: u64,
     pub volume_photons: u64,
+    /// Photon beams stored (with `VolumeEstimator::Beams`, instead of volume photons).
+    pub beams: u64,
     /// The largest photon maps (bytes) one iteration held.
     pub map_bytes: usize,
     /// Camera samples whose gather point a dispersive interface hid.
@@ -146,10 +173,21 @@ pub fn render(
     let rays = std::sync::Mutex::new(RayCounter::default());
     let done = AtomicU64::new(0);
     // Work units for progress: each iteration is its pixels and its photons.
-    let per_iter = n_pixels as u64 + if settings.progressive { photons_per_pass } else { 0 };
-    let total = iterations as u64 * per_iter + if settings.progressive { 0 } else { photons_per_pass };
-    let mut vol_r2 = (settings.radius as f64).powi(2);
-    let mut maps: Option<(PhotonTree, PhotonTree)> = None;
+    let per_iter = n_pixels as u64
+        + if settings.progressive {
+            photons_per_pass
+        } else {
+            0
+        };
+    let total = iterations as u64 * per_iter
+        + if settings.progressive {
+            0
+        } else {
+            photons_per_pass
+        };
+    // The volume kernel's radius this iteration (SPPM's shrinks, the photon map's not).
+    let mut vol_r = settings.radius as f64;
+    let mut maps: Option<(PhotonTree, VolumeMap)> = None;
     let mut emitted_total = 0u64;
 
     for iter in 0..iterations {
@@ -174,9 +212,21 @@ pub fn render(
                 break;
             }
             pstats.surface_photons += surface.len() as u64;
-            pstats.volume_photons += volume.len() as u64;
-            let maps_now = (PhotonTree::build(surface), PhotonTree::build(volume));
-            pstats.map_bytes = pstats.map_bytes.max(maps_now.0.memory() + maps_now.1.memory());
+            let volume = match volume {
+                Volume::Points(v) => {
+                    pstats.volume_photons += v.len() as u64;
+                    VolumeMap::Points(PhotonTree::build(v))
+                }
+                Volume::Beams(v) => {
+                    pstats.beams += v.len() as u64;
+                    let piece = (PIECE_RADII * vol_r) as f32;
+                    VolumeMap::Beams(BeamMap::build(v, piece))
+                }
+            };
+            let maps_now = (PhotonTree::build(surface), volume);
+            pstats.map_bytes = pstats
+                .map_bytes
+                .max(maps_now.0.memory() + maps_now.1.memory());
             pstats.photon_seconds += t0.elapsed().as_secs_f64();
             emitted_total += photons_per_pass;
             maps = Some(maps_now);
@@ -184,7 +234,6 @@ pub fn render(
         let (smap, vmap) = maps.as_ref().expect("photon maps");
         let inv_photons = 1.0 / photons_per_pass as f64;
         let fixed_r = settings.radius as f64;
-        let vol_r = if settings.progressive { vol_r2.sqrt() } else { fixed_r };
 
         // Camera paths and gathering, pixel rows in parallel; each pixel's state is
         // touched by one task only.
@@ -199,10 +248,22 @@ pub fn render(
                 let y = row as u32 + by;
                 for (col, st) in states.iter_mut().enumerate() {
                     let x = col as u32 + bx;
-                    let path = camera_path(scene, &filter, (x, y), iter, &mut sampler, &mut counter);
+                    let path =
+                        camera_path(scene, &filter, (x, y), iter, &mut sampler, &mut counter);
                     dispersive += path.dispersive as u64;
-                    let radius = if settings.progressive { st.radius } else { fixed_r };
-                    let g = gather(scene, &path, (smap, vmap), (radius, vol_r), &settings, &mut near);
+                    let radius = if settings.progressive {
+                        st.radius
+                    } else {
+                        fixed_r
+                    };
+                    let g = gather(
+                        scene,
+                        &path,
+                        (smap, vmap),
+                        (radius, vol_r),
+                        &settings,
+                        &mut near,
+                    );
                     if !(path.finite && g.finite()) {
                         st.dropped += 1;
                         st.weight += path.filter_weight as f64;
@@ -211,7 +272,7 @@ pub fn render(
                     }
                     for c in 0..3 {
                         st.ld[c] += path.ld[c] as f64;
-                        st.vol[c] += g.vol[c] * inv_photons / (std::f64::consts::PI * vol_r * vol_r);
+                        st.vol[c] += g.vol[c] * inv_photons;
                     }
                     st.weight += path.filter_weight as f64;
                     st.iterations += 1;
@@ -230,11 +291,15 @@ pub fn render(
                     } else {
                         // The photon map's density estimate, averaged over samples.
                         for c in 0..3 {
-                            st.tau[c] += g.phi[c] * inv_photons / (std::f64::consts::PI * g.r2);
+                            st.tau[c] += (g.phi[c] / (std::f64::consts::PI * g.r2) + g.density[c])
+                                * inv_photons;
                         }
                     }
                 }
-                progress.update(done.fetch_add(w as u64, Ordering::Relaxed) + w as u64, total);
+                progress.update(
+                    done.fetch_add(w as u64, Ordering::Relaxed) + w as u64,
+                    total,
+                );
                 (counter, dispersive)
             })
             .collect();
@@ -242,7 +307,14 @@ pub fn render(
             rays.lock().expect("ray counter").add(c);
             pstats.dispersive += d;
         }
-        vol_r2 *= (iter as f64 + 1.0 + ALPHA) / (iter as f64 + 2.0);
+        // Knaus and Zwicker's schedule, r_{i+1}^k = r_i^k (i + alpha) / (i + 1) for a
+        // k-dimensional kernel.
+        let shrink = (iter as f64 + 1.0 + ALPHA) / (iter as f64 + 2.0);
+        vol_r *= match settings.volume {
+            _ if !settings.progressive => 1.0,
+            VolumeEstimator::Points => shrink.sqrt(),
+            VolumeEstimator::Beams => shrink,
+        };
         stats.spp_done = iter + 1;
         if opts
             .time_limit
@@ -283,20 +355,52 @@ pub fn render(
     Ok((film, stats, pstats))
 }
 
-/// One pixel's gathered photons (linear sRGB, not yet divided by photon counts or
-/// kernel areas).
+/// One pixel's gathered photons (linear sRGB, not yet divided by photon counts).
 struct Gathered {
-    /// Surface flux and photons found.
+    /// Surface flux and photons found (not divided by the kernel's area).
     phi: [f64; 3],
     m: u64,
     /// The squared radius the surface photons were gathered in.
     r2: f64,
+    /// The volume estimate.
     vol: [f64; 3],
+    /// The final gather's surface estimate (divided by the kernels' areas).
+    density: [f64; 3],
 }
+
+/// The photons a pass leaves in media, as the volume estimator wants them.
+enum Volume {
+    Points(Vec<Photon>),
+    Beams(Vec<Beam>),
+}
+
+/// Their index.
+enum VolumeMap {
+    Points(PhotonTree),
+    Beams(BeamMap),
+}
+
+impl VolumeMap {
+    fn memory(&self) -> usize {
+        match self {
+            VolumeMap::Points(t) => t.memory(),
+            VolumeMap::Beams(b) => b.memory(),
+        }
+    }
+}
+
+/// Beams are indexed in pieces of this many gather radii (`beams.rs`; of 1, 2, 4, 8 and
+/// 16, 4 took least time on the volumetric caustic: shorter pieces deepen the tree,
+/// longer ones let more of them pass the box test without crossing).
+const PIECE_RADII: f64 = 4.0;
 
 impl Gathered {
     fn finite(&self) -> bool {
-        self.phi.iter().chain(&self.vol).all(|v| v.is_finite())
+        self.phi
+            .iter()
+            .chain(&self.vol)
+            .chain(&self.density)
+            .all(|v| v.is_finite())
     }
 }
 
@@ -306,58 +410,27 @@ impl Gathered {
 fn gather(
     scene: &Scene,
     path: &CameraPath,
-    (smap, vmap): (&PhotonTree, &PhotonTree),
+    (smap, vmap): (&PhotonTree, &VolumeMap),
     (radius, vol_radius): (f64, f64),
     settings: &PhotonSettings,
     near: &mut Vec<f32>,
 ) -> Gathered {
-    let min_depth = u32::from(!settings.direct_photons);
     let mut g = Gathered {
         phi: [0.0; 3],
         m: 0,
         r2: radius * radius,
         vol: [0.0; 3],
+        density: [0.0; 3],
     };
     if let Some(vp) = &path.vp {
-        let material = &scene.materials[vp.material as usize];
-        let resolved = material.resolve(&vp.ctx);
-        let eligible = |ph: &Photon| (min_depth..=vp.budget).contains(&(ph.depth as u32));
-        let mut radius = radius as f32;
-        let mut inside = f32::INFINITY;
-        let k = settings.nearest as usize;
-        if k > 0 {
-            near.clear();
-            smap.for_each_in_ball(vp.p, radius, |ph| {
-                if eligible(ph) {
-                    near.push((ph.p - vp.p).length_squared());
-                }
-            });
-            if near.len() > k {
-                let (_, kth, _) = near.select_nth_unstable_by(k - 1, f32::total_cmp);
-                radius = kth.sqrt();
-                g.r2 = (*kth as f64).max(1e-30);
-                // The k - 1 photons strictly inside: E[(k - 1) / (pi r_k^2)] is the
-                // density itself, where k / (pi r_k^2) overestimates it by k / (k - 1).
-                inside = *kth;
-            }
+        (g.phi, g.m, g.r2) =
+            surface_estimate(scene, vp, smap, radius as f32, settings.nearest, near);
+    }
+    for vp in &path.gathered {
+        let (phi, _, r2) = surface_estimate(scene, vp, smap, radius as f32, settings.nearest, near);
+        for c in 0..3 {
+            g.density[c] += phi[c] / (std::f64::consts::PI * r2);
         }
-        smap.for_each_in_ball(vp.p, radius, |ph: &Photon| {
-            if (ph.p - vp.p).length_squared() >= inside {
-                return;
-            }
-            let depth = ph.depth as u32;
-            if depth < min_depth || depth > vp.budget {
-                return;
-            }
-            // The BSDF at the photons' own wavelengths, one evaluation for all four.
-            let Some(bxdf) = resolved.bxdf(&vp.ctx, &lanes(ph.lambda)) else {
-                return;
-            };
-            let bsdf = Bsdf::new(vp.ns, vp.dpdu, &bxdf);
-            let f = bsdf.f(vp.wo, -ph.d, TransportMode::Radiance);
-            g.m += 1;
-            add_photons(&mut g.phi, &vp.weight, ph, f * ph.power);
-        });
     }
     for seg in &path.segments {
         let Some(m) = scene.medium(seg.medium) else {
@@ -368,16 +441,93 @@ fn gather(
         // wavelength came with the photon.
         let phase = m.properties(seg.o, &lanes([550.0; 4])).phase;
         let wo = -seg.d;
-        vmap.for_each_near_segment(seg.o, seg.d, seg.len, vol_radius as f32, |ph, t| {
-            if ph.depth as u32 > seg.budget || ph.medium != seg.medium {
-                return;
+        let r = vol_radius as f32;
+        let mut sum = [0.0f64; 3];
+        let kernel = match vmap {
+            VolumeMap::Points(tree) => {
+                tree.for_each_near_segment(seg.o, seg.d, seg.len, r, |ph, t| {
+                    if ph.depth as u32 > seg.budget || ph.medium != seg.medium {
+                        return;
+                    }
+                    let tr = crate::medium::transmittance(ph.sigma_t, seg.depth.at(t));
+                    let v = tr * ph.power * phase.p(wo, -ph.d);
+                    add_photons(&mut sum, &seg.weight, ph, v);
+                });
+                std::f64::consts::PI * vol_radius * vol_radius
             }
-            let tr = crate::medium::transmittance(ph.sigma_t, seg.depth.at(t));
-            let v = tr * ph.power * phase.p(wo, -ph.d);
-            add_photons(&mut g.vol, &seg.weight, ph, v);
-        });
+            VolumeMap::Beams(map) => {
+                map.for_each_crossing(seg.o, seg.d, seg.len, r, |beam, x| {
+                    let ph = &beam.photon;
+                    if ph.depth as u32 > seg.budget || ph.medium != seg.medium {
+                        return;
+                    }
+                    let tr = crate::medium::transmittance(ph.sigma_t, seg.depth.at(x.t));
+                    let sigma_s = beam.sigma_s * m.density_at(seg.o + seg.d * x.t);
+                    let v = tr * sigma_s * ph.power * (phase.p(wo, -ph.d) * x.inv_sin);
+                    add_photons(&mut sum, &seg.weight, ph, v);
+                });
+                2.0 * vol_radius
+            }
+        };
+        for c in 0..3 {
+            g.vol[c] += sum[c] / kernel;
+        }
     }
     g
+}
+
+/// The photons at visible point `vp` within `radius` (or within the distance of the
+/// `nearest`-th nearest, if smaller and `nearest` > 0): their flux (linear sRGB, not
+/// divided by the kernel's area), how many, and the squared radius they were gathered
+/// in. `near` is scratch space.
+fn surface_estimate(
+    scene: &Scene,
+    vp: &VisiblePoint,
+    smap: &PhotonTree,
+    mut radius: f32,
+    nearest: u32,
+    near: &mut Vec<f32>,
+) -> ([f64; 3], u64, f64) {
+    let material = &scene.materials[vp.material as usize];
+    let resolved = material.resolve(&vp.ctx);
+    let eligible = |ph: &Photon| {
+        (vp.min_depth..=vp.budget).contains(&(ph.depth as u32)) && (ph.caustic || !vp.caustic_only)
+    };
+    let mut phi = [0.0f64; 3];
+    let mut m = 0u64;
+    let mut r2 = (radius as f64).powi(2);
+    let mut inside = f32::INFINITY;
+    let k = nearest as usize;
+    if k > 0 {
+        near.clear();
+        smap.for_each_in_ball(vp.p, radius, |ph| {
+            if eligible(ph) {
+                near.push((ph.p - vp.p).length_squared());
+            }
+        });
+        if near.len() > k {
+            let (_, kth, _) = near.select_nth_unstable_by(k - 1, f32::total_cmp);
+            radius = kth.sqrt();
+            r2 = (*kth as f64).max(1e-30);
+            // The k - 1 photons strictly inside: E[(k - 1) / (pi r_k^2)] is the
+            // density itself, where k / (pi r_k^2) overestimates it by k / (k - 1).
+            inside = *kth;
+        }
+    }
+    smap.for_each_in_ball(vp.p, radius, |ph: &Photon| {
+        if (ph.p - vp.p).length_squared() >= inside || !eligible(ph) {
+            return;
+        }
+        // The BSDF at the photons' own wavelengths, one evaluation for all four.
+        let Some(bxdf) = resolved.bxdf(&vp.ctx, &lanes(ph.lambda)) else {
+            return;
+        };
+        let bsdf = Bsdf::new(vp.ns, vp.dpdu, &bxdf);
+        let f = bsdf.f(vp.wo, -ph.d, TransportMode::Radiance);
+        m += 1;
+        add_photons(&mut phi, &vp.weight, ph, f * ph.power);
+    });
+    (phi, m, r2)
 }
 
 /// Adds the four photons' values `v` (at their wavelengths, before the camera path's
@@ -406,16 +556,25 @@ fn photon_pass(
     count: u64,
     cancel: &AtomicBool,
     progress: &(dyn Fn(u64) + Sync),
-) -> (Vec<Photon>, Vec<Photon>) {
+) -> (Vec<Photon>, Volume) {
     let max_depth = scene.settings.max_depth;
-    let direct = scene.settings.photon.direct_photons;
-    let chunks: Vec<(Vec<Photon>, Vec<Photon>)> = (0..count.div_ceil(PHOTON_CHUNK))
+    // Direct photons count at gather points where they bring the direct light, and at
+    // the final gather's points.
+    let direct = scene.settings.photon.direct_photons || scene.settings.photon.final_gather > 0;
+    let want_beams = scene.settings.photon.volume == VolumeEstimator::Beams;
+    let beam_paths = match scene.settings.photon.beam_paths {
+        0 => count,
+        n => n.min(count),
+    };
+    let beam_scale = (count as f64 / beam_paths as f64) as f32;
+    let chunks: Vec<(Vec<Photon>, Vec<Photon>, Vec<Beam>)> = (0..count.div_ceil(PHOTON_CHUNK))
         .into_par_iter()
         .map(|c| {
             let mut surface = Vec::new();
             let mut volume = Vec::new();
+            let mut beams = Vec::new();
             if cancel.load(Ordering::Relaxed) {
-                return (surface, volume);
+                return (surface, volume, beams);
             }
             let (lo, hi) = (c * PHOTON_CHUNK, ((c + 1) * PHOTON_CHUNK).min(count));
             for i in lo..hi {
@@ -423,23 +582,48 @@ fn photon_pass(
                 let Some(e) = sources.emit(scene, &mut rng) else {
                     continue;
                 };
-                trace(scene, &e, &mut rng, max_depth, direct, |store, ph| match store {
-                    Store::Surface => surface.push(ph),
-                    Store::Volume => volume.push(ph),
-                });
+                trace(
+                    scene,
+                    &e,
+                    &mut rng,
+                    max_depth,
+                    direct,
+                    |store, ph| match store {
+                        Store::Surface => surface.push(ph),
+                        Store::Volume if !want_beams => volume.push(ph),
+                        Store::Beam { len, sigma_s } if want_beams && i < beam_paths => {
+                            beams.push(Beam {
+                                photon: Photon {
+                                    power: ph.power * beam_scale,
+                                    ..ph
+                                },
+                                sigma_s,
+                                len,
+                            })
+                        }
+                        _ => {}
+                    },
+                );
             }
             progress(hi - lo);
-            (surface, volume)
+            (surface, volume, beams)
         })
         .collect();
-    let (ns, nv) = chunks
-        .iter()
-        .fold((0, 0), |(a, b), (s, v)| (a + s.len(), b + v.len()));
+    let (ns, nv, nb) = chunks.iter().fold((0, 0, 0), |(a, b, c), (s, v, bm)| {
+        (a + s.len(), b + v.len(), c + bm.len())
+    });
     let mut surface = Vec::with_capacity(ns);
     let mut volume = Vec::with_capacity(nv);
-    for (s, v) in chunks {
+    let mut beams = Vec::with_capacity(nb);
+    for (s, v, b) in chunks {
         surface.extend(s);
         volume.extend(v);
+        beams.extend(b);
     }
+    let volume = if want_beams {
+        Volume::Beams(beams)
+    } else {
+        Volume::Points(volume)
+    };
     (surface, volume)
 }

@@ -126,7 +126,11 @@ impl PhotonSources {
                 if !inside(scene, &ray, vl.medium) {
                     return None;
                 }
-                (ray, mp.sigma_a * mp.le / (s.pdf * uniform_sphere_pdf()), vl.medium)
+                (
+                    ray,
+                    mp.sigma_a * mp.le / (s.pdf * uniform_sphere_pdf()),
+                    vl.medium,
+                )
             }
             _ => {
                 let les = light.sample_le(&scene.shapes, u_pos, u_dir, &wl, time)?;
@@ -216,17 +220,26 @@ fn volume_wavelengths(scene: &Scene, vl: &VolumeLight) -> EmissionWavelengths {
 }
 
 /// Where a photon was stored.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Store {
     Surface,
+    /// At a scattering event in a medium.
     Volume,
+    /// A photon beam (`beams.rs`): the photon is the beam's start (its power and
+    /// direction over the stretch of medium it crossed), `len` the stretch's length, and
+    /// `sigma_s` the medium's scattering coefficient per unit density at its wavelengths.
+    Beam {
+        len: f32,
+        sigma_s: SampledSpectrum,
+    },
 }
 
 /// Traces photon `e` through `scene` for at most `max_depth` scattering events, passing
 /// every photon worth storing to `sink`: at non-specular surfaces (where `surface_direct`
-/// or the photon has scattered before) and at scattering events in media. Photons that
-/// have scattered `max_depth` - 1 times are stored but not scattered again (no gather
-/// point could use them after that).
+/// or the photon has scattered before), at scattering events in media, and as a beam
+/// over every stretch of scattering medium it crosses. Photons that have scattered
+/// `max_depth` - 1 times are stored but not scattered again (no gather point could use
+/// them after that).
 pub fn trace(
     scene: &Scene,
     e: &Emitted,
@@ -241,6 +254,8 @@ pub fn trace(
     let mut power = e.power;
     let mut medium = e.medium;
     let mut depth = e.depth;
+    // A volume light's photons start at a point in its medium.
+    let mut caustic = e.depth == 0;
     let mut crossings = 0u32;
     let mut slot = None;
     while depth < max_depth {
@@ -253,17 +268,32 @@ pub fn trace(
         let hit = scene.intersect_deferred(&ray, bound);
         if let Some((m, u, _)) = walk {
             let t_max = hit.as_ref().map_or(f32::INFINITY, |h| h.hit.t);
-            let sigma_t0 = m.extinction_per_density(&wl).unwrap_or(SampledSpectrum::ZERO);
+            let sigma_t0 = m
+                .extinction_per_density(&wl)
+                .unwrap_or(SampledSpectrum::ZERO);
             // In a chromatic medium the other lanes' weights (their coefficients over the
             // hero's, compounded over every collision) are heavy-tailed: the hero goes on
             // alone, with four times its power (unbiased, as at dispersive glass).
             if !sigma_t0.is_uniform() {
                 power = hero_only(power, &mut wl);
             }
+            // The beam over this stretch: the photons as they enter it.
+            let beam = Photon {
+                p: ray.o,
+                d: ray.d,
+                lambda: wl.lambda(),
+                power,
+                depth: depth as u16,
+                caustic,
+                medium,
+                sigma_t: sigma_t0,
+            };
+            let mut end = t_max;
             let mut event = None;
             let mut narrowed = wl.secondary_terminated();
             let mut walk_rng = SplitMix64::new(rng.next_u64());
             let t_maj = sample_t_maj(m, ray.o, ray.d, t_max, u, &mut walk_rng, &wl, |c, r| {
+                end = c.t;
                 let mp = &c.props;
                 let sigma_maj = c.sigma_maj[0];
                 let p_absorb = mp.sigma_a[0] / sigma_maj;
@@ -291,6 +321,22 @@ pub fn trace(
                     power.max_component() > 0.0
                 }
             });
+            if event.is_none() && power.max_component() > 0.0 {
+                // It went through: the beam ends where the walk did.
+                end = if hit.is_none() && bound.is_finite() {
+                    bound
+                } else {
+                    t_max
+                };
+            }
+            if !end.is_finite() {
+                end = exit_distance(scene, &ray);
+            }
+            if let Some(sigma_s) = m.scattering_per_density(&lanes(beam.lambda)) {
+                if end > 0.0 && end.is_finite() && sigma_s.max_component() > 0.0 {
+                    sink(Store::Beam { len: end, sigma_s }, beam);
+                }
+            }
             if narrowed {
                 wl.terminate_secondary();
             }
@@ -308,11 +354,13 @@ pub fn trace(
                             lambda: wl.lambda(),
                             power,
                             depth: depth as u16,
+                            caustic,
                             medium,
                             sigma_t: sigma_t0,
                         },
                     );
                     depth += 1;
+                    caustic = false;
                     if depth + 1 > max_depth {
                         return;
                     }
@@ -376,12 +424,14 @@ pub fn trace(
                     lambda: wl.lambda(),
                     power,
                     depth: depth as u16,
+                    caustic,
                     medium: MediumId::VACUUM,
                     sigma_t: SampledSpectrum::ZERO,
                 },
             );
         }
         depth += 1;
+        caustic &= !bsdf.flags().is_diffuse();
         if depth + 1 > max_depth {
             return;
         }
@@ -409,4 +459,17 @@ pub fn trace(
             time: ray.time,
         };
     }
+}
+
+/// How far `ray` goes before it leaves a sphere around everything in the scene (where an
+/// unbounded medium's beam is cut); 0 if it starts outside.
+fn exit_distance(scene: &Scene, ray: &Ray) -> f32 {
+    let (c, r) = crate::scene::info::world_bounds(scene).bounding_sphere();
+    let oc = ray.o - c;
+    let b = oc.dot(ray.d);
+    let disc = b * b - (oc.length_squared() - r * r);
+    if !(disc >= 0.0 && r.is_finite()) {
+        return 0.0;
+    }
+    (-b + disc.sqrt()).max(0.0)
 }

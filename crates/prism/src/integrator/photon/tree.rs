@@ -1,11 +1,16 @@
-//! The photons' spatial index: a balanced binary tree of bounding boxes over points,
-//! built by median splits on the longest axis (the photon kd-tree's split rule, Jensen
-//! 2001, kept as boxes so that one tree answers both queries the photon estimates ask):
+//! The photons' spatial index: a balanced binary tree of bounding boxes, built by
+//! median splits of the items' centres on the longest axis (the photon kd-tree's split
+//! rule, Jensen 2001, kept as boxes so that one tree answers every query the photon
+//! estimates ask). Over points (`PhotonTree`):
 //!
 //! - a ball (`for_each_in_ball`): the photons within a radius of a surface gather point;
 //! - a capsule (`for_each_near_segment`): the photons within a radius of a camera ray's
 //!   stretch of medium, each with its distance along the ray (the beam radiance
 //!   estimate's query).
+//!
+//! Over pieces of photon beams (`BeamTree`, items with boxes of their own):
+//! `for_each_box_near_segment`, the pieces whose box, grown by a radius, a camera ray's
+//! stretch of medium crosses (the photon-beam estimate's query, `beams.rs`).
 //!
 //! The tree is implicit: node `k` has children `2k + 1` and `2k + 2`, every leaf is at
 //! the same level, and a node's photons are the range its parent's range splits into
@@ -14,8 +19,33 @@
 //! deterministic, so the photons' order, and every sum over them, is the same for any
 //! thread count.
 
+use super::beams::BeamPiece;
 use super::Photon;
 use glam::Vec3;
+
+/// What a tree holds: an item with a box and a centre to split by.
+pub trait Bounded: Copy + Send + Sync {
+    /// The item's bounding box [min, max].
+    fn bounds(&self) -> [Vec3; 2];
+    fn centre(&self) -> Vec3;
+}
+
+impl Bounded for Photon {
+    #[inline]
+    fn bounds(&self) -> [Vec3; 2] {
+        [self.p, self.p]
+    }
+    #[inline]
+    fn centre(&self) -> Vec3 {
+        self.p
+    }
+}
+
+/// The photon map: a tree over photons (points).
+pub type PhotonTree = BoxTree<Photon>;
+
+/// The photon-beam map: a tree over pieces of beams.
+pub type BeamTree = BoxTree<BeamPiece>;
 
 /// Most photons in a leaf.
 const LEAF: usize = 8;
@@ -23,19 +53,19 @@ const LEAF: usize = 8;
 /// Ranges below this many photons are partitioned on one thread.
 const PARALLEL_MIN: usize = 1 << 14;
 
-/// A photon tree (see the module documentation).
+/// A tree of boxes over items (see the module documentation).
 #[derive(Clone, Debug, Default)]
-pub struct PhotonTree {
-    photons: Vec<Photon>,
+pub struct BoxTree<T> {
+    photons: Vec<T>,
     /// Per node, the box of its photons (empty boxes have min > max).
     bounds: Vec<[Vec3; 2]>,
     /// The leaves' level (0 for a single leaf).
     levels: u32,
 }
 
-impl PhotonTree {
+impl<T: Bounded> BoxTree<T> {
     /// The tree over `photons`.
-    pub fn build(photons: Vec<Photon>) -> Self {
+    pub fn build(photons: Vec<T>) -> Self {
         let n = photons.len();
         let mut levels = 0u32;
         while n.div_ceil(1 << levels) > LEAF {
@@ -48,11 +78,11 @@ impl PhotonTree {
             photons
                 .par_iter()
                 .enumerate()
-                .map(|(i, ph)| (ph.p, i as u32))
+                .map(|(i, ph)| (ph.centre(), i as u32))
                 .collect()
         };
         partition(&mut keys, levels);
-        let photons: Vec<Photon> = {
+        let photons: Vec<T> = {
             use rayon::prelude::*;
             keys.par_iter().map(|&(_, i)| photons[i as usize]).collect()
         };
@@ -74,8 +104,9 @@ impl PhotonTree {
         for (k, &(lo, hi)) in ranges.iter().enumerate() {
             let b = &mut bounds[first_leaf + k];
             for ph in &photons[lo..hi] {
-                b[0] = b[0].min(ph.p);
-                b[1] = b[1].max(ph.p);
+                let [lo, hi] = ph.bounds();
+                b[0] = b[0].min(lo);
+                b[1] = b[1].max(hi);
             }
         }
         for k in (0..first_leaf).rev() {
@@ -99,10 +130,61 @@ impl PhotonTree {
 
     /// Bytes held (photons and boxes).
     pub fn memory(&self) -> usize {
-        self.photons.capacity() * std::mem::size_of::<Photon>()
+        self.photons.capacity() * std::mem::size_of::<T>()
             + self.bounds.capacity() * std::mem::size_of::<[Vec3; 2]>()
     }
 
+    /// Depth-first over the nodes whose box passes `enter`, calling `leaf` on their
+    /// items.
+    #[inline]
+    fn walk(&self, enter: impl Fn(&[Vec3; 2]) -> bool, mut leaf: impl FnMut(&T)) {
+        if self.photons.is_empty() {
+            return;
+        }
+        let mut stack = [(0usize, 0usize, 0usize, 0u32); 64];
+        stack[0] = (0, 0, self.photons.len(), 0);
+        let mut top = 1;
+        while top > 0 {
+            top -= 1;
+            let (k, lo, hi, level) = stack[top];
+            if lo == hi || !enter(&self.bounds[k]) {
+                continue;
+            }
+            if level == self.levels {
+                for ph in &self.photons[lo..hi] {
+                    leaf(ph);
+                }
+                continue;
+            }
+            let mid = lo + (hi - lo) / 2;
+            stack[top] = (2 * k + 2, mid, hi, level + 1);
+            stack[top + 1] = (2 * k + 1, lo, mid, level + 1);
+            top += 2;
+        }
+    }
+
+    /// Calls `f` with every item whose box, grown by `r`, the segment `o + t d`,
+    /// t in [0, t_max], crosses.
+    #[inline]
+    pub fn for_each_box_near_segment(
+        &self,
+        o: Vec3,
+        d: Vec3,
+        t_max: f32,
+        r: f32,
+        mut f: impl FnMut(&T),
+    ) {
+        let inv = d.recip();
+        let crosses = |b: &[Vec3; 2]| segment_crosses(o, inv, t_max, r, b);
+        self.walk(crosses, |item| {
+            if crosses(&item.bounds()) {
+                f(item)
+            }
+        });
+    }
+}
+
+impl PhotonTree {
     /// Calls `f` with every photon within distance `r` of `p`.
     #[inline]
     pub fn for_each_in_ball(&self, p: Vec3, r: f32, mut f: impl FnMut(&Photon)) {
@@ -135,14 +217,7 @@ impl PhotonTree {
         let inv = d.recip();
         let r2 = r * r;
         self.walk(
-            |b| {
-                // The segment against the box grown by r (slab test).
-                let t0 = (b[0] - Vec3::splat(r) - o) * inv;
-                let t1 = (b[1] + Vec3::splat(r) - o) * inv;
-                let near = t0.min(t1).max_element().max(0.0);
-                let far = t0.max(t1).min_element().min(t_max);
-                near <= far
-            },
+            |b| segment_crosses(o, inv, t_max, r, b),
             |ph| {
                 let v = ph.p - o;
                 let t = v.dot(d);
@@ -152,35 +227,17 @@ impl PhotonTree {
             },
         );
     }
+}
 
-    /// Depth-first over the nodes whose box passes `enter`, calling `leaf` on their
-    /// photons.
-    #[inline]
-    fn walk(&self, enter: impl Fn(&[Vec3; 2]) -> bool, mut leaf: impl FnMut(&Photon)) {
-        if self.photons.is_empty() {
-            return;
-        }
-        let mut stack = [(0usize, 0usize, 0usize, 0u32); 64];
-        stack[0] = (0, 0, self.photons.len(), 0);
-        let mut top = 1;
-        while top > 0 {
-            top -= 1;
-            let (k, lo, hi, level) = stack[top];
-            if lo == hi || !enter(&self.bounds[k]) {
-                continue;
-            }
-            if level == self.levels {
-                for ph in &self.photons[lo..hi] {
-                    leaf(ph);
-                }
-                continue;
-            }
-            let mid = lo + (hi - lo) / 2;
-            stack[top] = (2 * k + 2, mid, hi, level + 1);
-            stack[top + 1] = (2 * k + 1, lo, mid, level + 1);
-            top += 2;
-        }
-    }
+/// Whether the segment `o + t d`, t in [0, t_max] (`inv` = 1 / d), crosses the box `b`
+/// grown by `r` (the slab test).
+#[inline]
+fn segment_crosses(o: Vec3, inv: Vec3, t_max: f32, r: f32, b: &[Vec3; 2]) -> bool {
+    let t0 = (b[0] - Vec3::splat(r) - o) * inv;
+    let t1 = (b[1] + Vec3::splat(r) - o) * inv;
+    let near = t0.min(t1).max_element().max(0.0);
+    let far = t0.max(t1).min_element().min(t_max);
+    near <= far
 }
 
 /// Orders the photons' (position, index) pairs so that each node's range holds those
@@ -239,6 +296,7 @@ mod tests {
                     lambda: [500.0; 4],
                     power: crate::spectrum::SampledSpectrum::splat(i as f32),
                     depth: 0,
+                    caustic: false,
                     medium: crate::medium::MediumId::VACUUM,
                     sigma_t: crate::spectrum::SampledSpectrum::ZERO,
                 }
@@ -270,8 +328,12 @@ mod tests {
                 want.sort_unstable();
                 assert_eq!(got, want);
 
-                let d = Vec3::new(rng.uniform() - 0.5, rng.uniform() - 0.5, rng.uniform() - 0.5)
-                    .normalize();
+                let d = Vec3::new(
+                    rng.uniform() - 0.5,
+                    rng.uniform() - 0.5,
+                    rng.uniform() - 0.5,
+                )
+                .normalize();
                 let t_max = 3.0 * rng.uniform();
                 let mut got = Vec::new();
                 tree.for_each_near_segment(p, d, t_max, r, |ph, t| {

@@ -19,15 +19,15 @@
 //! (`path::li_from`, with the path tracer's own light sampling), in scenes without
 //! media; with media it ends there (counted in `CameraPath::dispersive` either way).
 
+use crate::film::FilterSampler;
 use crate::geometry::ray::offset_ray_origin;
 use crate::geometry::Ray;
 use crate::integrator::volpath::{medium_at, sample_ld, Scatter};
 use crate::integrator::{path, RayCounter};
 use crate::material::{Bsdf, Material, MaterialEvalContext, TransportMode};
 use crate::medium::{Medium, MediumId, MediumModel};
-use crate::sampling::rng::hash_float;
 use crate::render::{camera_ray, film_position};
-use crate::film::FilterSampler;
+use crate::sampling::rng::hash_float;
 use crate::sampling::Sampler;
 use crate::scene::{Scene, SurfaceInteraction};
 use crate::spectrum::sampled::{LAMBDA_MAX, LAMBDA_MIN};
@@ -81,6 +81,11 @@ pub struct VisiblePoint {
     pub weight: ChainWeight,
     /// Most scattering events a photon may have had before it (D - s).
     pub budget: u32,
+    /// Fewest: 1 where next-event estimation takes the direct light, else 0.
+    pub min_depth: u32,
+    /// Only the caustic photons (`Photon::caustic`) count: a final gather brings the
+    /// rest.
+    pub caustic_only: bool,
 }
 
 /// A stretch of medium along a camera path, where volume photons are gathered.
@@ -212,7 +217,6 @@ impl OpticalDepth {
     }
 }
 
-
 /// What one camera path found.
 #[derive(Clone, Debug, Default)]
 pub struct CameraPath {
@@ -221,6 +225,9 @@ pub struct CameraPath {
     /// Whether `ld` is finite (a sample that is not is dropped whole).
     pub finite: bool,
     pub vp: Option<VisiblePoint>,
+    /// The final gather's points (photonmap's "finalgather"), their weights divided by
+    /// the number of gather rays.
+    pub gathered: Vec<VisiblePoint>,
     pub segments: Vec<CameraSegment>,
     /// The film filter's weight of the sample.
     pub filter_weight: f32,
@@ -272,7 +279,12 @@ pub fn camera_path(
     };
     let max_depth = scene.settings.max_depth;
     let start_weight = c.weight * filter_weight;
-    let mut beta = SampledSpectrum::splat(start_weight);
+    let mut chain = Chain {
+        scene,
+        start: start_weight,
+        beta: SampledSpectrum::splat(start_weight),
+        steps: Vec::new(),
+    };
     let mut ld = SampledSpectrum::ZERO;
     let mut ray = c.ray;
     let mut medium = scene.camera_medium;
@@ -280,7 +292,6 @@ pub fn camera_path(
     let mut prev_specular = true;
     let mut prev_pdf = 1.0f32;
     let mut prev = (ray.o, Vec3::ZERO);
-    let mut steps: Vec<Step> = Vec::new();
     let mut crossings = 0u32;
     let mut slot = None;
     // Transmittance since the last scattering vertex, for the MIS weight of emission
@@ -289,64 +300,36 @@ pub fn camera_path(
     // With grid media the light samples' MIS weights involve ratio tracking's
     // probabilities, which BSDF-found emission cannot reproduce: light sampling then
     // takes the direct light alone.
-    let closed_form = scene.media.iter().all(|m| matches!(m, Medium::Homogeneous(_)));
-    let weight_of = |beta: SampledSpectrum, steps: &[Step], lambda: &SampledWavelengths| {
-        if lambda.secondary_terminated() {
-            return None;
-        }
-        chain_weight(scene, start_weight, beta, steps, lambda)
-    };
+    let closed_form = scene
+        .media
+        .iter()
+        .all(|m| matches!(m, Medium::Homogeneous(_)));
+    let final_gather = scene.settings.photon.final_gather;
 
     loop {
         rays.camera_or_bounce += 1;
         let hit = scene.intersect(&ray, f32::INFINITY);
         let t_hit = hit.as_ref().map_or(f32::INFINITY, |h| h.t);
         if let Some(m) = medium_at(scene, medium, &lambda, &mut slot) {
-            // Camera paths do not scatter in media: the volume photons bring all the
-            // in-scattered light. The builder admits the media whose extinction is a
-            // density times a spectrum.
-            let Some(sigma_t0) = m.extinction_per_density(&lambda) else {
+            let Some((emitted, tr)) =
+                chain.stretch(m, medium, &ray, t_hit, s, &lambda, &mut out.segments)
+            else {
                 break;
             };
-            let jitter = hash_float(&[
-                ray.o.x.to_bits() as u64,
-                ray.o.y.to_bits() as u64,
-                ray.d.z.to_bits() as u64,
-            ]);
-            let (depth, emitted) = OpticalDepth::march(m, &ray, t_hit, jitter, &lambda, sigma_t0);
-            let total = depth.total();
-            if s < max_depth {
-                if let Some(weight) = weight_of(beta, &steps, &lambda) {
-                    out.segments.push(CameraSegment {
-                        o: ray.o,
-                        d: ray.d,
-                        len: t_hit,
-                        medium,
-                        weight,
-                        budget: max_depth - 1 - s,
-                        depth,
-                    });
-                }
-            }
             // Emission from a medium counts on paths of fewer than maxdepth scattering
             // events, as in volpath.
             if s < max_depth {
-                ld += beta * emitted;
+                ld += emitted;
             }
-            let tr = crate::medium::transmittance(sigma_t0, total);
-            beta *= tr;
             tr_since *= tr;
-            steps.push(Step::Medium {
-                medium,
-                depth: total,
-            });
-            if beta.is_zero() || !beta.is_finite() {
+            if chain.beta.is_zero() || !chain.beta.is_finite() {
                 break;
             }
         }
         let Some(si) = &hit else {
             if prev_specular || closed_form {
-                ld += beta * escaped(scene, ray.d, &lambda, prev_specular, prev_pdf, tr_since);
+                ld +=
+                    chain.beta * escaped(scene, ray.d, &lambda, prev_specular, prev_pdf, tr_since);
             }
             break;
         };
@@ -363,7 +346,7 @@ pub fn camera_path(
                         * light.pdf_li(&scene.shapes, prev.0, prev.1, si.hit.p, si.hit.n, ray.time);
                     bsdf_weight(prev_pdf, p_l, tr_since)
                 };
-                ld += beta * le * w;
+                ld += chain.beta * le * w;
             }
         }
         let ctx = MaterialEvalContext::new(si.hit.p, si.hit.n, si.hit.uv, si.wo);
@@ -394,10 +377,14 @@ pub fn camera_path(
             // Narrowed to one wavelength by a dispersive interface: no photon has it,
             // so the path goes on as the path tracer would from here.
             out.dispersive = true;
-            ld += beta * path::sample_ld(scene, si, &bsdf, wo, ray.time, flags, &lambda, sampler, rays);
+            ld += chain.beta
+                * path::sample_ld(
+                    scene, si, &bsdf, wo, ray.time, flags, &lambda, sampler, rays,
+                );
             let uc = sampler.get_1d();
             let u = sampler.get_2d();
-            if let Some((bs, cos)) = bsdf.sample_f_with_local_wo(wo, uc, u, TransportMode::Radiance) {
+            if let Some((bs, cos)) = bsdf.sample_f_with_local_wo(wo, uc, u, TransportMode::Radiance)
+            {
                 let pdf_bsdf = bsdf.mis_pdf(wo, &bs, TransportMode::Radiance);
                 let prev = path::PrevVertex {
                     p: si.hit.p,
@@ -410,7 +397,7 @@ pub fn camera_path(
                     d: bs.wi,
                     time: ray.time,
                 };
-                let beta_b = beta * bs.f * (cos / bs.pdf);
+                let beta_b = chain.beta * bs.f * (cos / bs.pdf);
                 ld += path::li_from(scene, next, beta_b, prev, s, &mut lambda, sampler, rays);
             }
             break;
@@ -429,7 +416,7 @@ pub fn camera_path(
                 &scatter,
                 (medium, current.as_ref()),
                 ray.time,
-                beta,
+                chain.beta,
                 SampledSpectrum::ONE,
                 // A volume light takes the full weight (the camera path's own media
                 // emission has no MIS weight), so only where the path ends: past a
@@ -449,13 +436,17 @@ pub fn camera_path(
             // The gather point; the BSDF sample only finds emission for the MIS pair
             // of the light sample above.
             if let Some((bs, cos)) = bs.as_ref().filter(|_| !direct_photons && closed_form) {
-                let beta_b = beta * bs.f * (*cos / bs.pdf);
+                let beta_b = chain.beta * bs.f * (*cos / bs.pdf);
                 let pdf_b = bsdf.mis_pdf(wo, &bs, TransportMode::Radiance);
                 let next = si.media.medium_towards(si.hit.n, bs.wi, medium);
                 let from = (si, bsdf.normal(), ray.time);
                 // A specular lobe (a smooth coating over a diffuse base) is no light
                 // sampling's partner: what it finds takes the full weight.
-                let pdf_b = if bs.is_specular() { f32::INFINITY } else { pdf_b };
+                let pdf_b = if bs.is_specular() {
+                    f32::INFINITY
+                } else {
+                    pdf_b
+                };
                 ld += beta_b * emission_along(scene, from, bs.wi, next, pdf_b, &lambda, rays);
             }
             // Photons that scattered up to D - s times count here (from one, or from
@@ -464,7 +455,8 @@ pub fn camera_path(
             if lambda.secondary_terminated() {
                 out.dispersive = true;
             } else if useful {
-                if let Some(weight) = weight_of(beta, &steps, &lambda) {
+                if let Some(weight) = chain.weight(&lambda) {
+                    let gathers = if direct_photons { 0 } else { final_gather };
                     out.vp = Some(VisiblePoint {
                         p: si.hit.p,
                         wo: si.wo,
@@ -474,7 +466,28 @@ pub fn camera_path(
                         ctx,
                         weight,
                         budget: max_depth - s,
+                        min_depth: u32::from(!scene.settings.photon.direct_photons),
+                        caustic_only: gathers > 0,
                     });
+                    // The final gather: rays by BSDF sampling to the photons at the
+                    // next diffuse surface, and along their stretches of medium.
+                    for _ in 0..gathers {
+                        let uc = sampler.get_1d();
+                        let u = sampler.get_2d();
+                        let Some((bs, cos)) =
+                            bsdf.sample_f_with_local_wo(wo, uc, u, TransportMode::Radiance)
+                        else {
+                            continue;
+                        };
+                        let mut g = chain.clone();
+                        g.start /= gathers as f32;
+                        g.beta /= gathers as f32;
+                        let (ray, medium) =
+                            g.bounce(si, (ns, dpdu), (uc, u), &bs, cos, medium, ray.time);
+                        if !g.beta.is_zero() && g.beta.is_finite() {
+                            gather_walk(g, ray, medium, s, &lambda, sampler, rays, &mut out);
+                        }
+                    }
                 } else {
                     // A sampling decision on the way depended on the wavelength: the
                     // throughput is unknown at others, so no photon can be gathered.
@@ -486,9 +499,118 @@ pub fn camera_path(
         let Some((bs, cos)) = bs else {
             break;
         };
-        beta *= bs.f * (cos / bs.pdf);
         let pdf_b = bsdf.mis_pdf(wo, &bs, TransportMode::Radiance);
-        steps.push(Step::Surface {
+        prev_specular = bs.is_specular();
+        prev_pdf = pdf_b;
+        tr_since = SampledSpectrum::ONE;
+        prev = (si.hit.p, bsdf.normal());
+        (ray, medium) = chain.bounce(si, (ns, dpdu), (uc, u), &bs, cos, medium, ray.time);
+        if chain.beta.is_zero() || !chain.beta.is_finite() {
+            break;
+        }
+    }
+    out.finite = ld.is_finite();
+    let ld = if out.finite {
+        ld
+    } else {
+        SampledSpectrum::ZERO
+    };
+    out.ld = crate::film::clamped_rgb(
+        ld * scene.settings.exposure,
+        &lambda,
+        scene.settings.max_component,
+    );
+    out
+}
+
+/// A camera path's throughput so far, and what it takes to evaluate it at other
+/// wavelengths.
+#[derive(Clone)]
+struct Chain<'a> {
+    scene: &'a Scene,
+    /// The throughput it started with (the camera's weight times the filter's, over the
+    /// number of gather rays for a final gather's).
+    start: f32,
+    beta: SampledSpectrum,
+    steps: Vec<Step>,
+}
+
+impl Chain<'_> {
+    /// The throughput as a function of wavelength (None if it cannot be had).
+    fn weight(&self, lambda: &SampledWavelengths) -> Option<ChainWeight> {
+        if lambda.secondary_terminated() {
+            return None;
+        }
+        chain_weight(self.scene, self.start, self.beta, &self.steps, lambda)
+    }
+
+    /// Crosses `ray`'s stretch of medium `m` (id `medium`) up to `t_hit`, after `s`
+    /// scattering vertices: it is recorded in `segments` for the volume photons if a
+    /// photon may still count there (s < D), and the throughput attenuated. Returns the
+    /// stretch's emission reaching its start times the throughput there, and the
+    /// transmittance; None if the medium is not one photons are gathered in (the
+    /// builder admits the media whose extinction is a density times a spectrum).
+    #[allow(clippy::too_many_arguments)]
+    fn stretch(
+        &mut self,
+        m: &Medium,
+        medium: MediumId,
+        ray: &Ray,
+        t_hit: f32,
+        s: u32,
+        lambda: &SampledWavelengths,
+        segments: &mut Vec<CameraSegment>,
+    ) -> Option<(SampledSpectrum, SampledSpectrum)> {
+        // Camera paths do not scatter in media: the volume photons bring all the
+        // in-scattered light.
+        let sigma_t0 = m.extinction_per_density(lambda)?;
+        let max_depth = self.scene.settings.max_depth;
+        let jitter = hash_float(&[
+            ray.o.x.to_bits() as u64,
+            ray.o.y.to_bits() as u64,
+            ray.d.z.to_bits() as u64,
+        ]);
+        let (depth, emitted) = OpticalDepth::march(m, ray, t_hit, jitter, lambda, sigma_t0);
+        let total = depth.total();
+        if s < max_depth {
+            if let Some(weight) = self.weight(lambda) {
+                segments.push(CameraSegment {
+                    o: ray.o,
+                    d: ray.d,
+                    len: t_hit,
+                    medium,
+                    weight,
+                    budget: max_depth - 1 - s,
+                    depth,
+                });
+            }
+        }
+        let emitted = self.beta * emitted;
+        let tr = crate::medium::transmittance(sigma_t0, total);
+        self.beta *= tr;
+        self.steps.push(Step::Medium {
+            medium,
+            depth: total,
+        });
+        Some((emitted, tr))
+    }
+
+    /// Scatters at `si` by the BSDF sample `bs` (drawn from `uc`, `u`; `cos` its
+    /// cosine) in the frame `(ns, dpdu)`: the throughput takes f cos / pdf, and the
+    /// next ray and the medium it starts in are returned.
+    #[allow(clippy::too_many_arguments)]
+    fn bounce(
+        &mut self,
+        si: &SurfaceInteraction,
+        (ns, dpdu): (Vec3, Vec3),
+        (uc, u): (f32, Vec2),
+        bs: &crate::material::BsdfSample,
+        cos: f32,
+        medium: MediumId,
+        time: f32,
+    ) -> (Ray, MediumId) {
+        self.beta *= bs.f * (cos / bs.pdf);
+        self.steps.push(Step::Surface {
             si: *si,
             ns,
             dpdu,
@@ -497,28 +619,108 @@ pub fn camera_path(
             wi: bs.wi,
             pdf: bs.pdf,
         });
-        prev_specular = bs.is_specular();
-        prev_pdf = pdf_b;
-        tr_since = SampledSpectrum::ONE;
-        prev = (si.hit.p, bsdf.normal());
-        medium = si.media.medium_towards(si.hit.n, bs.wi, medium);
-        ray = Ray {
+        let ray = Ray {
             o: offset_ray_origin(si.hit.p, si.hit.n, bs.wi),
             d: bs.wi,
-            time: ray.time,
+            time,
         };
-        if beta.is_zero() || !beta.is_finite() {
-            break;
+        (ray, si.media.medium_towards(si.hit.n, bs.wi, medium))
+    }
+}
+
+/// A final gather ray from a gather point after `s` scattering vertices: it follows
+/// specular and glossy bounces, as the camera path does, to the next diffuse surface,
+/// where every photon counts (direct ones too: from the gather point this is indirect
+/// light), recording its stretches of medium for the volume photons on the way. It
+/// counts no light itself: emission it meets is direct or caustic light at the gather
+/// point, which next-event estimation and the caustic photons there bring.
+#[allow(clippy::too_many_arguments)]
+fn gather_walk(
+    mut chain: Chain,
+    mut ray: Ray,
+    mut medium: MediumId,
+    mut s: u32,
+    lambda: &SampledWavelengths,
+    sampler: &mut Sampler,
+    rays: &mut RayCounter,
+    out: &mut CameraPath,
+) {
+    let scene = chain.scene;
+    let max_depth = scene.settings.max_depth;
+    let mut slot = None;
+    let mut crossings = 0u32;
+    loop {
+        rays.camera_or_bounce += 1;
+        let hit = scene.intersect(&ray, f32::INFINITY);
+        let t_hit = hit.as_ref().map_or(f32::INFINITY, |h| h.t);
+        if let Some(m) = medium_at(scene, medium, lambda, &mut slot) {
+            if chain
+                .stretch(m, medium, &ray, t_hit, s, lambda, &mut out.segments)
+                .is_none()
+                || chain.beta.is_zero()
+                || !chain.beta.is_finite()
+            {
+                return;
+            }
+        }
+        let Some(si) = &hit else {
+            return;
+        };
+        let ctx = MaterialEvalContext::new(si.hit.p, si.hit.n, si.hit.uv, si.wo);
+        let material = scene.materials[si.material as usize].resolve(&ctx);
+        // The gather point's wavelengths stay the camera path's: a dispersive interface
+        // here would narrow them (and leave no photon to gather).
+        let mut wl = *lambda;
+        let bxdf = if matches!(material, Material::Interface) {
+            None
+        } else {
+            material.bxdf_for_path(&ctx, &mut wl)
+        };
+        let Some(bxdf) = &bxdf else {
+            crossings += 1;
+            if crossings > MAX_CROSSINGS {
+                return;
+            }
+            (ray, medium) = crate::integrator::through_interface(si, &ray, medium);
+            continue;
+        };
+        crossings = 0;
+        if s >= max_depth || wl.secondary_terminated() {
+            return;
+        }
+        s += 1;
+        let (ns, dpdu) = material.shading_frame(&si.hit, || scene.differentials(si, ray.time));
+        let bsdf = Bsdf::new(ns, dpdu, bxdf);
+        let flags = bsdf.flags();
+        if flags.is_diffuse() {
+            if let Some(weight) = chain.weight(lambda) {
+                out.gathered.push(VisiblePoint {
+                    p: si.hit.p,
+                    wo: si.wo,
+                    ns,
+                    dpdu,
+                    material: si.material,
+                    ctx,
+                    weight,
+                    budget: max_depth - s,
+                    min_depth: 0,
+                    caustic_only: false,
+                });
+            }
+            return;
+        }
+        let wo = bsdf.render_to_local(si.wo);
+        let uc = sampler.get_1d();
+        let u = sampler.get_2d();
+        let Some((bs, cos)) = bsdf.sample_f_with_local_wo(wo, uc, u, TransportMode::Radiance)
+        else {
+            return;
+        };
+        (ray, medium) = chain.bounce(si, (ns, dpdu), (uc, u), &bs, cos, medium, ray.time);
+        if chain.beta.is_zero() || !chain.beta.is_finite() {
+            return;
         }
     }
-    out.finite = ld.is_finite();
-    let ld = if out.finite { ld } else { SampledSpectrum::ZERO };
-    out.ld = crate::film::clamped_rgb(
-        ld * scene.settings.exposure,
-        &lambda,
-        scene.settings.max_component,
-    );
-    out
 }
 
 /// The MIS weight of emission found by a BSDF sample of density `pdf_b`, across

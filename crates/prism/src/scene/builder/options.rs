@@ -495,13 +495,17 @@ impl Builder {
         loc: &Loc,
         seed: u64,
     ) -> SceneResult<crate::integrator::photon::sppm::PhotonSettings> {
-        use crate::integrator::photon::sppm::PhotonSettings;
+        use crate::integrator::photon::sppm::{PhotonSettings, VolumeEstimator};
         let progressive = match integrator {
             IntegratorKind::Sppm => true,
             IntegratorKind::PhotonMap => false,
             _ => return Ok(PhotonSettings::default()),
         };
-        let count_name = if progressive { "photonsperiteration" } else { "photons" };
+        let count_name = if progressive {
+            "photonsperiteration"
+        } else {
+            "photons"
+        };
         let photons = params.get_one_int(count_name, if progressive { -1 } else { 1_000_000 })?;
         if photons == 0 || photons < -1 {
             return Err(SceneError::at(
@@ -532,6 +536,42 @@ impl Builder {
             }
             k as u32
         };
+        // prism extension: how light in media is gathered.
+        let volume = match params.get_one_string("volumeestimator", "points")?.as_str() {
+            "points" => VolumeEstimator::Points,
+            "beams" => VolumeEstimator::Beams,
+            other => {
+                return Err(SceneError::at(
+                    &params.loc_of("volumeestimator").unwrap_or(loc.clone()),
+                    format!(
+                        "\"volumeestimator\" must be \"points\" or \"beams\" (got \"{other}\")"
+                    ),
+                ))
+            }
+        };
+        // prism extension: the photon paths per pass that leave beams.
+        let beam_paths = params.get_one_int("beampaths", 0)?;
+        if beam_paths < 0 {
+            return Err(SceneError::at(
+                &params.loc_of("beampaths").unwrap_or(loc.clone()),
+                format!(
+                    "\"beampaths\" must be 0 (every photon path) or positive (got {beam_paths})"
+                ),
+            ));
+        }
+        // prism extension: the photon map's final gather, rays per camera sample.
+        let final_gather = if progressive {
+            0
+        } else {
+            let n = params.get_one_int("finalgather", 0)?;
+            if !(0..=65536).contains(&n) {
+                return Err(SceneError::at(
+                    &params.loc_of("finalgather").unwrap_or(loc.clone()),
+                    format!("\"finalgather\" must be 0 (none) to 65536 rays (got {n})"),
+                ));
+            }
+            n as u32
+        };
         Ok(PhotonSettings {
             photons: photons.max(0) as u64,
             radius,
@@ -539,6 +579,9 @@ impl Builder {
             progressive,
             direct_photons,
             nearest,
+            volume,
+            beam_paths: beam_paths as u64,
+            final_gather,
         })
     }
 
@@ -561,10 +604,16 @@ impl Builder {
             self.media
                 .iter()
                 .find(|m| matches!(m, crate::medium::Medium::Rgb(_)))
-                .map(|_| "homogeneous and density-grid media (\"rgbgrid\" is not supported yet)".to_owned())
+                .map(|_| {
+                    "homogeneous and density-grid media (\"rgbgrid\" is not supported yet)"
+                        .to_owned()
+                })
         };
         match why {
-            Some(why) => Err(SceneError::at(loc, format!("Integrator \"{name}\" needs {why}"))),
+            Some(why) => Err(SceneError::at(
+                loc,
+                format!("Integrator \"{name}\" needs {why}"),
+            )),
             None => Ok(()),
         }
     }
