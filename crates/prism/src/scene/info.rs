@@ -70,7 +70,7 @@ pub fn describe(loaded: &Loaded) -> String {
             } else {
                 ph.photons.to_string()
             };
-            if ph.progressive {
+            let mut line = if ph.progressive {
                 format!(
                     "by photon mapping (sppm): {} iterations of {paths} photon paths, initial radius {}",
                     st.spp, ph.radius
@@ -81,8 +81,20 @@ pub fn describe(loaded: &Loaded) -> String {
                 } else {
                     format!("radius {}", ph.radius)
                 };
-                format!("by photon mapping (photonmap): one map of {paths} photon paths, gathered at {gather}")
+                let fg = match ph.final_gather {
+                    0 => String::new(),
+                    n => format!(", with a final gather of {n} rays per sample"),
+                };
+                format!("by photon mapping (photonmap): one map of {paths} photon paths, gathered at {gather}{fg}")
+            };
+            if ph.volume == crate::integrator::photon::sppm::VolumeEstimator::Beams && !s.media.is_empty() {
+                let share = match ph.beam_paths {
+                    0 => "every path".to_owned(),
+                    n => format!("the first {n} paths of each pass"),
+                };
+                line.push_str(&format!("; in media by photon beams from {share}"));
             }
+            line
         }
         super::IntegratorKind::LightPath => "from the lights (lightpath)".to_owned(),
         _ if crate::integrator::wavefront::Wavefront::new(s).is_some() => {
