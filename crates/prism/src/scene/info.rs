@@ -87,7 +87,9 @@ pub fn describe(loaded: &Loaded) -> String {
                 };
                 format!("by photon mapping (photonmap): one map of {paths} photon paths, gathered at {gather}{fg}")
             };
-            if ph.volume == crate::integrator::photon::sppm::VolumeEstimator::Beams && !s.media.is_empty() {
+            if ph.volume == crate::integrator::photon::sppm::VolumeEstimator::Beams
+                && !s.media.is_empty()
+            {
                 let share = match ph.beam_paths {
                     0 => "every path".to_owned(),
                     n => format!("the first {n} paths of each pass"),

@@ -183,7 +183,7 @@ pub fn crossing(o: Vec3, d: Vec3, t_max: f32, piece: &BeamPiece, r: f32) -> Opti
     let (dd, e) = (d.dot(w0), db.dot(w0));
     let t = (b * e - dd) / sin2;
     let s = (e - b * dd) / sin2;
-    if !(0.0..=t_max).contains(&t) || !(s0 <= s && s < s1) {
+    if !(0.0..=t_max).contains(&t) || !(s0..s1).contains(&s) {
         return None;
     }
     if (w0 + d * t - db * s).length_squared() >= r * r {
@@ -263,7 +263,7 @@ mod tests {
     fn the_map_finds_what_a_scan_finds() {
         use crate::sampling::rng::SplitMix64;
         let mut rng = SplitMix64::new(11);
-        let mut dir = |rng: &mut SplitMix64| {
+        let dir = |rng: &mut SplitMix64| {
             Vec3::new(
                 rng.uniform() - 0.5,
                 rng.uniform() - 0.5,

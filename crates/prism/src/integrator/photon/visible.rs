@@ -437,7 +437,7 @@ pub fn camera_path(
             // of the light sample above.
             if let Some((bs, cos)) = bs.as_ref().filter(|_| !direct_photons && closed_form) {
                 let beta_b = chain.beta * bs.f * (*cos / bs.pdf);
-                let pdf_b = bsdf.mis_pdf(wo, &bs, TransportMode::Radiance);
+                let pdf_b = bsdf.mis_pdf(wo, bs, TransportMode::Radiance);
                 let next = si.media.medium_towards(si.hit.n, bs.wi, medium);
                 let from = (si, bsdf.normal(), ray.time);
                 // A specular lobe (a smooth coating over a diffuse base) is no light
