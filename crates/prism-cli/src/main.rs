@@ -287,6 +287,12 @@ fn summary(w: u32, h: u32, s: &RenderStats) -> String {
     if s.non_finite > 0 {
         line.push_str(&format!("; {} non-finite samples dropped", s.non_finite));
     }
+    if let Some((secs, bytes)) = s.light_map {
+        line.push_str(&format!(
+            "\nlight map: built in {secs:.2} s, {:.1} MiB",
+            bytes as f64 / (1024.0 * 1024.0)
+        ));
+    }
     if let Some(p) = &s.photons {
         line.push_str(&format!(
             "\nphotons: {} emitted ({:.3} M/s over {:.2} s of photon passes), {} stored on surfaces, {} in media; maps up to {:.1} MiB",

@@ -38,6 +38,8 @@ pub struct RenderStats {
     pub interrupted: bool,
     /// What the photon passes did (the photon integrators only).
     pub photons: Option<crate::integrator::photon::sppm::PhotonStats>,
+    /// The volumetric light maps' build seconds and bytes ("volmap" only).
+    pub light_map: Option<(f64, usize)>,
 }
 
 /// Progress reports: samples done so far out of the total planned.
@@ -71,6 +73,11 @@ pub fn render(
                 }
                 Err(_) => (Film::new(w, h), RenderStats::default()),
             };
+        }
+        IntegratorKind::VolMap => {
+            scene.volmap.get_or_init(|| {
+                crate::integrator::volmap::VolMaps::build(scene, scene.settings.volmap)
+            });
         }
         _ => {}
     }
@@ -281,6 +288,7 @@ pub fn render(
         }
     }
     stats.samples = film.samples_taken();
+    stats.light_map = scene.volmap.get().map(|m| (m.build_seconds, m.bytes));
     stats.rays = rays.into_inner().expect("ray counter").total();
     stats.non_finite = non_finite.into_inner();
     stats.seconds = start.elapsed().as_secs_f64();
@@ -393,6 +401,13 @@ fn trace(
             let l = match scene.settings.integrator {
                 IntegratorKind::Path => path::li(scene, c.ray, &mut lambda, sampler, counter),
                 IntegratorKind::VolPath => volpath::li(scene, c.ray, &mut lambda, sampler, counter),
+                IntegratorKind::VolMap => {
+                    let maps = scene
+                        .volmap
+                        .get()
+                        .expect("the light maps are built before rendering");
+                    crate::integrator::volmap::li(scene, maps, c.ray, &mut lambda, sampler, counter)
+                }
                 IntegratorKind::LightPath | IntegratorKind::Sppm | IntegratorKind::PhotonMap => {
                     unreachable!("rendered by their own drivers")
                 }

@@ -27,6 +27,7 @@ mod spectra;
 mod spectral_film;
 mod splat;
 mod textures;
+mod volmap;
 mod volume;
 mod volume_lights;
 mod wavefront;

@@ -3,6 +3,7 @@
 pub mod lightpath;
 pub mod path;
 pub mod photon;
+pub mod volmap;
 pub mod volpath;
 pub mod wavefront;
 

@@ -184,6 +184,11 @@ impl DensityMedium {
         self.bounds
     }
 
+    /// The world-space box around it.
+    pub fn world_bounds(&self) -> Bounds3 {
+        self.medium_from_world.inverse().bounds(&self.bounds)
+    }
+
     /// Where the medium may emit, as the image of the unit cube, and the resolution of
     /// its emission data (the cells a volume light would use): None if it emits nothing.
     pub fn emission_region(&self) -> Option<(Transform, IVec3)> {

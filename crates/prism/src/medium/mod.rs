@@ -23,6 +23,7 @@ pub use homogeneous::{HomogeneousMedium, SampledHomogeneous};
 pub use phase::{PhaseFunction, PhaseSample};
 pub use rgbgrid::RgbGridMedium;
 
+use crate::geometry::Ray;
 use crate::sampling::rng::SplitMix64;
 use crate::spectrum::{SampledSpectrum, SampledWavelengths};
 use glam::Vec3;
@@ -38,6 +39,12 @@ impl MediumId {
     #[inline]
     pub fn is_vacuum(self) -> bool {
         self.0 == 0
+    }
+
+    /// The id of `Scene::media[i]`.
+    #[inline]
+    pub fn from_index(i: usize) -> MediumId {
+        MediumId(i as u16 + 1)
     }
 
     /// The index into `Scene::media`, or `None` for vacuum.
@@ -211,6 +218,40 @@ impl Medium {
         match self {
             Medium::Density(m) => m.density_at(p),
             _ => 1.0,
+        }
+    }
+}
+
+/// Quadrature steps per majorant segment in `density_steps`.
+pub const DENSITY_STEPS_PER_CELL: usize = 4;
+
+/// The density of `m` along `ray` up to `len`, for a numerical integral by the midpoint
+/// rule: `f(t0, t1, p, density)` for consecutive steps [t0, t1], `DENSITY_STEPS_PER_CELL`
+/// per cell of the majorant grid (the cells pbrt-v4's DDA walks) at the offset `jitter`
+/// in [0, 1) within each step, and once with density 0 over each stretch whose majorant
+/// is zero. The caller integrates a homogeneous medium (density 1) in closed form.
+pub fn density_steps(
+    m: &Medium,
+    ray: &Ray,
+    len: f32,
+    jitter: f32,
+    lambda: &SampledWavelengths,
+    mut f: impl FnMut(f32, f32, Vec3, f32),
+) {
+    for seg in m.majorants(ray.o, ray.d, len, lambda) {
+        let (a, b) = (seg.t_min.max(0.0), seg.t_max.min(len));
+        if !(b > a) {
+            continue;
+        }
+        if seg.sigma_maj.max_component() <= 0.0 {
+            f(a, b, ray.o + ray.d * a, 0.0);
+            continue;
+        }
+        let h = (b - a) / DENSITY_STEPS_PER_CELL as f32;
+        for k in 0..DENSITY_STEPS_PER_CELL {
+            let t = a + (k as f32 + jitter) * h;
+            let p = ray.o + ray.d * t;
+            f(a + k as f32 * h, a + (k + 1) as f32 * h, p, m.density_at(p));
         }
     }
 }

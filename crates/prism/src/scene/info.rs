@@ -99,6 +99,10 @@ pub fn describe(loaded: &Loaded) -> String {
             line
         }
         super::IntegratorKind::LightPath => "from the lights (lightpath)".to_owned(),
+        super::IntegratorKind::VolMap => format!(
+            "by the volumetric light map (volmap): single scattering marched through grids of {} cells along each medium's longest side",
+            st.volmap.resolution
+        ),
         _ if crate::integrator::wavefront::Wavefront::new(s).is_some() => {
             "16 paths at a time (the wavefront integrator covers the scene)".to_owned()
         }

@@ -48,6 +48,9 @@ pub enum IntegratorKind {
     Sppm,
     /// The classic two-pass photon map (prism's "photonmap"; the same module).
     PhotonMap,
+    /// Single scattering in media marched through a precomputed light map (prism's
+    /// "volmap", `integrator::volmap`).
+    VolMap,
 }
 
 /// Output and sampling settings (pbrt's Film, Sampler and Integrator directives).
@@ -83,6 +86,8 @@ pub struct RenderSettings {
     pub wavefront: bool,
     /// Photon counts, radius and seed of "sppm" and "photonmap".
     pub photon: crate::integrator::photon::sppm::PhotonSettings,
+    /// The light map's resolution and the march's step ("volmap").
+    pub volmap: crate::integrator::volmap::VolMapSettings,
 }
 
 /// A scene ready to render.
@@ -113,6 +118,8 @@ pub struct Scene {
     /// lights, whose media come from their shape or are their own): where photons
     /// from it start.
     pub light_media: Vec<MediumId>,
+    /// The volumetric light maps ("volmap"), built by the first render that needs them.
+    pub volmap: std::sync::OnceLock<crate::integrator::volmap::VolMaps>,
 }
 
 /// No volume light (`Scene::volume_light_of`).
@@ -199,6 +206,7 @@ impl Scene {
             camera_medium: MediumId::VACUUM,
             volume_light_of: Vec::new(),
             light_media: Vec::new(),
+            volmap: std::sync::OnceLock::new(),
         }
     }
 

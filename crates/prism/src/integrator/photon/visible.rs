@@ -116,9 +116,6 @@ pub enum OpticalDepth {
     Table(Vec<(f32, f32)>),
 }
 
-/// Quadrature steps per majorant segment.
-const STEPS_PER_CELL: usize = 4;
-
 impl OpticalDepth {
     /// The optical depth of `m` along `ray` up to `len`, and the emitted radiance that
     /// reaches the ray's origin from the stretch (the integral of T sigma_a Le) at the
@@ -157,30 +154,19 @@ impl OpticalDepth {
         let mut table = vec![(0.0f32, 0.0f32)];
         let mut acc = 0.0f32;
         let mut emitted = SampledSpectrum::ZERO;
-        for seg in m.majorants(ray.o, ray.d, len, lambda) {
-            let (a, b) = (seg.t_min.max(0.0), seg.t_max.min(len));
-            if !(b > a) {
-                continue;
+        crate::medium::density_steps(m, ray, len, jitter, lambda, |t0, t1, p, density| {
+            if table.last().is_some_and(|l| l.0 < t0) {
+                table.push((t0, acc));
             }
-            table.push((a, acc));
-            if seg.sigma_maj.max_component() <= 0.0 {
-                table.push((b, acc));
-                continue;
+            let d = density * (t1 - t0);
+            if emissive && density > 0.0 {
+                let mp = m.properties(p, lambda);
+                let tr = crate::medium::transmittance(sigma_t0, acc + 0.5 * d);
+                emitted += tr * mp.sigma_a * mp.le * (t1 - t0);
             }
-            let h = (b - a) / STEPS_PER_CELL as f32;
-            for k in 0..STEPS_PER_CELL {
-                let t = a + (k as f32 + jitter) * h;
-                let p = ray.o + ray.d * t;
-                let d = m.density_at(p) * h;
-                if emissive {
-                    let mp = m.properties(p, lambda);
-                    let tr = crate::medium::transmittance(sigma_t0, acc + 0.5 * d);
-                    emitted += tr * mp.sigma_a * mp.le * h;
-                }
-                acc += d;
-                table.push((a + (k + 1) as f32 * h, acc));
-            }
-        }
+            acc += d;
+            table.push((t1, acc));
+        });
         (OpticalDepth::Table(table), emitted)
     }
 

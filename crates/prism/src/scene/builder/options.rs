@@ -374,6 +374,7 @@ impl Builder {
             }
             "sppm" => integrator = IntegratorKind::Sppm,
             "photonmap" => integrator = IntegratorKind::PhotonMap,
+            "volmap" => integrator = IntegratorKind::VolMap,
             "ambientocclusion" | "aov" | "bdpt" | "mlt" | "randomwalk"
             | "simplepath" | "simplevolpath" => {
                 // Surveying, the scene is read on as if it asked for "path".
@@ -382,12 +383,13 @@ impl Builder {
             other => {
                 return Err(SceneError::at(
                     &i_loc,
-                    format!("unknown integrator \"{other}\" (prism has \"path\", \"volpath\", \"lightpath\", \"sppm\", \"photonmap\")"),
+                    format!("unknown integrator \"{other}\" (prism has \"path\", \"volpath\", \"lightpath\", \"sppm\", \"photonmap\", \"volmap\")"),
                 ))
             }
         }
         let max_depth = i_params.get_one_int("maxdepth", 5)?.max(0) as u32;
         let photon = self.photon_settings(integrator, &i_params, &i_loc, seed)?;
+        let volmap = self.volmap_settings(integrator, &i_params, &i_loc)?;
         let regularize = i_params.get_one_bool("regularize", false)?;
         // prism extension: emissive media as lights for next-event estimation (volpath).
         let volume_lights = i_params.get_one_bool("volumelights", true)?;
@@ -438,6 +440,7 @@ impl Builder {
             spectral,
             wavefront: true,
             photon,
+            volmap,
         };
         if integrator == IntegratorKind::LightPath {
             // pbrt-v4's limits: camera importance exists for the perspective camera only;
@@ -483,6 +486,50 @@ impl Builder {
             scene,
             warnings: self.warnings,
             missing: self.missing,
+        })
+    }
+
+    /// "volmap"'s parameters (prism extension): "integer resolution" (grid vertices
+    /// along a medium's longest side) and "float stepsize" (the march's step, world
+    /// units; 0 for half a grid cell). Media whose spectrum varies from voxel to voxel
+    /// ("rgbgrid") are refused.
+    fn volmap_settings(
+        &mut self,
+        integrator: IntegratorKind,
+        params: &ParamSet,
+        loc: &Loc,
+    ) -> SceneResult<crate::integrator::volmap::VolMapSettings> {
+        use crate::integrator::volmap::{VolMapSettings, DEFAULT_RESOLUTION};
+        if integrator != IntegratorKind::VolMap {
+            return Ok(VolMapSettings::default());
+        }
+        let res = params.get_one_int("resolution", DEFAULT_RESOLUTION as i32)?;
+        if !(2..=1024).contains(&res) {
+            return Err(SceneError::at(
+                &params.loc_of("resolution").unwrap_or(loc.clone()),
+                format!("\"resolution\" must be 2 to 1024 grid vertices (got {res})"),
+            ));
+        }
+        let step = params.get_one_float("stepsize", 0.0)?;
+        if !(step >= 0.0 && step.is_finite()) {
+            return Err(SceneError::at(
+                &params.loc_of("stepsize").unwrap_or(loc.clone()),
+                format!("\"stepsize\" must be positive, or 0 for half a grid cell (got {step})"),
+            ));
+        }
+        if self
+            .media
+            .iter()
+            .any(|m| matches!(m, crate::medium::Medium::Rgb(_)))
+        {
+            return Err(SceneError::at(
+                loc,
+                "Integrator \"volmap\" renders homogeneous and density-grid media (\"rgbgrid\" is not supported yet)".to_owned(),
+            ));
+        }
+        Ok(VolMapSettings {
+            resolution: res as u32,
+            step,
         })
     }
 

@@ -1,0 +1,143 @@
+//! The volumetric light map (`Integrator "volmap"`, `integrator::volmap`) against the
+//! single-scattering integral and the volumetric path tracer limited to one scattering
+//! event.
+
+use prism::light::Light;
+use prism::scene::Scene;
+use prism::spectrum::color::{inner_product_y, luminance};
+
+use crate::common::*;
+
+/// A box of fog [-1, 1]^2 x [-0.5, 0.5] (sigma_s 0.5, sigma_a 0.1, Henyey-Greenstein g
+/// 0.3) under a point light of `"rgb I" [3 3 3]` at (0.8, 1.5, 0.5), seen by `camera`
+/// with `integrator`.
+fn slab(camera: &str, integrator: &str, spp: u32, res: u32) -> String {
+    format!(
+        r#"{camera}
+Film "rgb" "integer xresolution" {res} "integer yresolution" {res}
+Sampler "independent" "integer pixelsamples" {spp}
+Integrator {integrator}
+WorldBegin
+LightSource "point" "point3 from" [0.8 1.5 0.5] "rgb I" [3 3 3]
+MakeNamedMedium "fog" "string type" "homogeneous" "rgb sigma_a" [0.1 0.1 0.1] "rgb sigma_s" [0.5 0.5 0.5] "float g" 0.3
+AttributeBegin
+  MediumInterface "fog" ""
+  Material "interface"
+  Shape "trianglemesh" "integer indices" [ 0 2 1 0 3 2  4 5 6 4 6 7  0 1 5 0 5 4  2 3 7 2 7 6  1 2 6 1 6 5  0 4 7 0 7 3 ]
+    "point3 P" [ -1 -1 -0.5  1 -1 -0.5  1 1 -0.5  -1 1 -0.5  -1 -1 0.5  1 -1 0.5  1 1 0.5  -1 1 0.5 ]
+AttributeEnd
+"#
+    )
+}
+
+/// The single-scattering integral along the ray x = (x0, y0), z from 0.5 to -0.5 through
+/// the slab, towards +z: the integral of T(camera) sigma_s p(theta) I / r^2 T(light) by
+/// the midpoint rule (100,000 steps), in units of the light's luminous intensity.
+fn single_scattering(x0: f64, y0: f64) -> f64 {
+    let (sigma_s, sigma_t, g) = (0.5f64, 0.6f64, 0.3f64);
+    let light = [0.8f64, 1.5, 0.5];
+    let n = 100_000;
+    let h = 1.0 / n as f64;
+    let mut sum = 0.0;
+    for k in 0..n {
+        let t = (k as f64 + 0.5) * h;
+        let p = [x0, y0, 0.5 - t];
+        let v = [light[0] - p[0], light[1] - p[1], light[2] - p[2]];
+        let r2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+        let r = r2.sqrt();
+        let wi = [v[0] / r, v[1] / r, v[2] / r];
+        // The length of the shadow ray inside the box: to where it leaves it.
+        let mut exit = f64::INFINITY;
+        for a in 0..3 {
+            let (lo, hi) = if a == 2 { (-0.5, 0.5) } else { (-1.0, 1.0) };
+            if wi[a] > 0.0 {
+                exit = exit.min((hi - p[a]) / wi[a]);
+            } else if wi[a] < 0.0 {
+                exit = exit.min((lo - p[a]) / wi[a]);
+            }
+        }
+        let inside = exit.min(r);
+        // pbrt-v4's Henyey-Greenstein, wo = +z (towards the camera), wi towards the light.
+        let cos = wi[2];
+        let denom = 1.0 + g * g + 2.0 * g * cos;
+        let phase = (1.0 - g * g) / (4.0 * std::f64::consts::PI * denom * denom.sqrt());
+        sum += (-sigma_t * t).exp() * sigma_s * phase / r2 * (-sigma_t * inside).exp() * h;
+    }
+    sum
+}
+
+fn intensity_y(scene: &Scene) -> f64 {
+    let Light::Point(pl) = &scene.lights[0] else {
+        panic!("not a point light")
+    };
+    inner_product_y(|l| pl.i.eval(l) * pl.scale) as f64
+}
+
+/// The marched single scattering along rays through the slab equals the integral by
+/// quadrature within 0.5 %, at three points (near the side the light shines in from, the
+/// middle, the far corner). An orthographic camera with a screen window 1e-4 wide sees
+/// one ray; the march's jitter varies over the samples (the estimate's only noise: 64
+/// samples of a smooth integrand over 40 steps, far below 0.1 %). The film's conversion
+/// of the lamp's spectrum to luminance is calibrated out: the same camera renders a
+/// diffuse plane under the lamp (no fog), whose radiance rho / pi I cos / r^2 is known,
+/// and the slab's ratio to the quadrature is taken relative to the plane's (which is
+/// itself within 1 % of one; it reads 0.9994). The march reads 0.38-0.43 % above the
+/// quadrature at the three points, as volpath does (below): a shared 0.4 % not yet
+/// explained (it stays with g = 0 and with almost no extinction), inside the issue's
+/// 0.5 % but only just.
+#[test]
+fn the_march_equals_the_single_scattering_integral() {
+    for (x0, y0) in [(0.7, 0.8), (0.0, 0.0), (-0.8, -0.8)] {
+        let camera = format!(
+            r#"LookAt {x0} {y0} 5  {x0} {y0} 0  0 1 0
+Camera "orthographic" "float screenwindow" [-1e-4 1e-4 -1e-4 1e-4]"#
+        );
+        let mean = |s: &Scene| {
+            let rgb = render_seeded(s, 1).to_rgb(1.0);
+            rgb.iter().map(|&p| luminance(p) as f64).sum::<f64>() / rgb.len() as f64
+        };
+        let s = scene(&slab(&camera, r#""volmap" "integer maxdepth" 1"#, 64, 2));
+        let i_y = intensity_y(&s);
+        let ratio = mean(&s) / (i_y * single_scattering(x0, y0));
+        // The plane z = 0 alone, rho = 0.5.
+        let plane = scene(&format!(
+            r#"{camera}
+Film "rgb" "integer xresolution" 2 "integer yresolution" 2
+Sampler "independent" "integer pixelsamples" 4
+Integrator "volmap" "integer maxdepth" 1
+WorldBegin
+LightSource "point" "point3 from" [0.8 1.5 0.5] "rgb I" [3 3 3]
+Material "diffuse" "rgb reflectance" [0.5 0.5 0.5]
+Shape "trianglemesh" "integer indices" [0 1 2 0 2 3] "point3 P" [-3 -3 0  3 -3 0  3 3 0  -3 3 0]
+"#
+        ));
+        let (dx, dy, dz) = (0.8 - x0, 1.5 - y0, 0.5f64);
+        let r2 = dx * dx + dy * dy + dz * dz;
+        let plane_want = 0.5 / std::f64::consts::PI * i_y * dz / r2.sqrt() / r2;
+        let film = mean(&plane) / plane_want;
+        eprintln!("({x0}, {y0}): volmap / quadrature {ratio:.5}, the plane's {film:.5}");
+        assert!((film - 1.0).abs() < 0.01, "the plane: {film}");
+        assert!(
+            (ratio / film - 1.0).abs() < 0.005,
+            "({x0}, {y0}): {ratio} against {film}"
+        );
+    }
+}
+
+/// The whole slab seen in perspective: volmap against volpath with one scattering event
+/// (maxdepth 1), mean luminance within 1 %. volpath at 1024 spp varies by under 0.3 %
+/// from seed to seed (measured over four seeds) and volmap (16 spp) by under 0.1 %.
+#[test]
+fn volmap_matches_single_scattering_volpath() {
+    let camera = r#"LookAt 0 0 5  0 0 0  0 1 0
+Camera "perspective" "float fov" 30"#;
+    let mean = |integrator: &str, spp: u32| {
+        let s = scene(&slab(camera, integrator, spp, 32));
+        let rgb = render_seeded(&s, 1).to_rgb(1.0);
+        rgb.iter().map(|&p| luminance(p) as f64).sum::<f64>() / rgb.len() as f64
+    };
+    let a = mean(r#""volmap" "integer maxdepth" 1"#, 16);
+    let b = mean(r#""volpath" "integer maxdepth" 1"#, 1024);
+    eprintln!("volmap {a:.6}, volpath {b:.6}, ratio {:.4}", a / b);
+    assert!((a / b - 1.0).abs() < 0.01, "volmap {a}, volpath {b}");
+}
