@@ -141,3 +141,86 @@ Camera "perspective" "float fov" 30"#;
     eprintln!("volmap {a:.6}, volpath {b:.6}, ratio {:.4}", a / b);
     assert!((a / b - 1.0).abs() < 0.01, "volmap {a}, volpath {b}");
 }
+
+/// Smoke in a uniform grid of varying density over a floor, under a spot light.
+fn smoke(integrator: &str, spp: u32) -> String {
+    format!(
+        r#"LookAt 0.2 1.1 4.6  0 0.8 0  0 1 0
+Camera "perspective" "float fov" 38
+Film "rgb" "integer xresolution" 40 "integer yresolution" 32
+Sampler "independent" "integer pixelsamples" {spp}
+Integrator {integrator}
+WorldBegin
+LightSource "spot" "point3 from" [-2 3 1] "point3 to" [0 0.6 0] "float coneangle" 25 "float conedeltaangle" 5 "blackbody I" [4500] "float scale" 30
+Material "diffuse" "rgb reflectance" [ 0.55 0.55 0.52 ]
+Shape "trianglemesh" "integer indices" [ 0 1 2 0 2 3 ] "point3 P" [ -8 0 -8  -8 0 8  8 0 8  8 0 -8 ]
+MakeNamedMedium "smoke" "string type" "uniformgrid" "integer nx" 2 "integer ny" 3 "integer nz" 2
+  "point3 p0" [ -0.5 0 -0.5 ] "point3 p1" [ 0.5 1.8 0.5 ]
+  "float density" [ 0.2 1 1 0.3  2 0.5 0.8 1.5  1 1 0.1 0.7 ]
+  "rgb sigma_a" [ 0.5 0.5 0.5 ] "rgb sigma_s" [ 3 2.5 2 ] "float g" 0.3
+AttributeBegin
+  MediumInterface "smoke" ""
+  Material "interface"
+  Translate 0 0.9 0
+  Scale 0.5 0.9 0.5
+  Shape "trianglemesh" "integer indices" [ 0 2 1 0 3 2  4 5 6 4 6 7  0 1 5 0 5 4  2 3 7 2 7 6  1 2 6 1 6 5  0 4 7 0 7 3 ]
+    "point3 P" [ -1 -1 -1  1 -1 -1  1 1 -1  -1 1 -1  -1 -1 1  1 -1 1  1 1 1  -1 1 1 ]
+AttributeEnd
+"#
+    )
+}
+
+/// A chromatic density grid under a spot light: volmap at its default resolution
+/// against volpath with one scattering event (the floor takes its direct light through
+/// the smoke in both), per-pixel relMSE at most 1 % and the mean within 1 %.
+#[test]
+fn volmap_renders_a_smoke_grid_as_single_scattering_volpath() {
+    let a = render_seeded(&scene(&smoke(r#""volmap" "integer maxdepth" 1"#, 64)), 1).to_rgb(1.0);
+    let b = render_seeded(&scene(&smoke(r#""volpath" "integer maxdepth" 1"#, 2048)), 1).to_rgb(1.0);
+    let (mut e, mut la, mut lb) = (0.0f64, 0.0f64, 0.0f64);
+    for (p, q) in a.iter().zip(&b) {
+        for c in 0..3 {
+            let (x, y) = (p[c] as f64, q[c] as f64);
+            e += (x - y).powi(2) / (y * y + 0.01);
+        }
+        la += luminance(*p) as f64;
+        lb += luminance(*q) as f64;
+    }
+    let rel_mse = e / (3 * a.len()) as f64;
+    eprintln!("relMSE {rel_mse:.2e}, mean ratio {:.4}", la / lb);
+    assert!(rel_mse < 0.01, "relMSE {rel_mse}");
+    assert!((la / lb - 1.0).abs() < 0.01, "mean ratio {}", la / lb);
+}
+
+/// volmap's parameters are checked where they are written; media it cannot map are
+/// refused, and lights it does not map yet are named in a warning.
+#[test]
+fn volmap_reports_what_it_cannot_render() {
+    let res = "Integrator \"volmap\" \"integer resolution\" 1\nWorldBegin\n";
+    assert_error_at(res, "\"integer resolution\"", &["resolution"]);
+    let step = "Integrator \"volmap\" \"float stepsize\" -1\nWorldBegin\n";
+    assert_error_at(step, "\"float stepsize\"", &["stepsize"]);
+    let grid = r#"MakeNamedMedium "smoke" "string type" "rgbgrid" "integer nx" 1 "integer ny" 1 "integer nz" 1 "rgb sigma_s" [1 1 1]
+MediumInterface "" "smoke"
+Integrator "volmap"
+WorldBegin
+LightSource "point"
+"#;
+    assert_error_at(grid, "Integrator", &["volmap", "rgbgrid"]);
+    let area = r#"MakeNamedMedium "fog" "string type" "homogeneous"
+MediumInterface "" "fog"
+Integrator "volmap" "integer resolution" 8 "float stepsize" 0.1
+WorldBegin
+AttributeBegin
+  AreaLightSource "diffuse"
+  Shape "sphere"
+AttributeEnd
+"#;
+    let loaded = load(area);
+    let msgs: Vec<String> = loaded.warnings.iter().map(|w| w.to_string()).collect();
+    assert!(
+        msgs.iter()
+            .any(|m| m.contains("volmap") && m.contains("not the media")),
+        "{msgs:?}"
+    );
+}

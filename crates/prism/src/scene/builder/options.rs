@@ -464,6 +464,19 @@ impl Builder {
                 ));
             }
         }
+        if integrator == IntegratorKind::VolMap && !self.media.is_empty() {
+            if let Some(l) = self
+                .lights
+                .iter()
+                .find(|l| !matches!(l, Light::Point(_) | Light::Spot(_) | Light::Distant(_)))
+            {
+                let msg = format!(
+                    "Integrator \"volmap\" maps point, spot and distant lights only: the {} lights surfaces but not the media",
+                    l.kind_name()
+                );
+                self.warn(&i_loc, msg);
+            }
+        }
         if matches!(integrator, IntegratorKind::Sppm | IntegratorKind::PhotonMap) {
             self.check_photon_scene(&i_name, &i_loc, spectral.is_some())?;
         }
