@@ -165,12 +165,11 @@ def reference(name, path, src, a):
     return ref, info
 
 
-def main():
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument('--scenes', nargs='+', default=SCENES,
-                   help='names (scenes/<name>.pbrt) or .pbrt paths')
-    p.add_argument('--seconds', type=float, default=30.0, help='each equal-time render')
-    p.add_argument('--ref-seconds', type=float, default=600.0, help='each reference, once')
+def parse_common(p, seconds, ref_seconds):
+    """The options every photon benchmark takes, parsed; the work directory made and
+    prism built (unless --no-build)."""
+    p.add_argument('--seconds', type=float, default=seconds, help='each equal-time render')
+    p.add_argument('--ref-seconds', type=float, default=ref_seconds, help='each reference, once')
     p.add_argument('--threads', type=int, default=2)
     p.add_argument('--workdir', default='/tmp/prism-photon-bench')
     p.add_argument('--no-build', action='store_true')
@@ -181,6 +180,14 @@ def main():
         subprocess.run(['cargo', 'build', '--release', '-q'], cwd=REPO, check=True)
     if not os.access(PRISM, os.X_OK):
         sys.exit(f'{PRISM} not found: build prism first (cargo build --release)')
+    return a
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument('--scenes', nargs='+', default=SCENES,
+                   help='names (scenes/<name>.pbrt) or .pbrt paths')
+    a = parse_common(p, seconds=30.0, ref_seconds=600.0)
 
     rows, notes, refs = [], [], {}
     for scene in a.scenes:

@@ -24,7 +24,6 @@ the differences are the volume estimators' at their cost:
 import argparse
 import os
 import re
-import subprocess
 import sys
 
 import numpy as np
@@ -62,16 +61,8 @@ def with_params(src, params):
 
 def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument('--seconds', type=float, default=20.0)
     p.add_argument('--seeds', type=int, default=3)
-    p.add_argument('--ref-seconds', type=float, default=300.0)
-    p.add_argument('--threads', type=int, default=2)
-    p.add_argument('--workdir', default='/tmp/prism-photon-bench')
-    p.add_argument('--no-build', action='store_true')
-    a = p.parse_args()
-    os.makedirs(a.workdir, exist_ok=True)
-    if not a.no_build:
-        subprocess.run(['cargo', 'build', '--release', '-q'], cwd=photon.REPO, check=True)
+    a = photon.parse_common(p, seconds=20.0, ref_seconds=300.0)
     with open(photon.scene_path('volumetric-caustic')) as f:
         dense = f.read()
     scenes = [('volumetric-caustic', dense), ('volumetric-caustic-thin', thin(dense))]

@@ -14,7 +14,7 @@
 
 use glam::Vec3;
 use kiddo::{ImmutableKdTree, SquaredEuclidean};
-use prism::integrator::photon::tracer::{trace, PhotonSources, Store};
+use prism::integrator::photon::tracer::{trace, MediaStore, PhotonSources, Store};
 use prism::integrator::photon::tree::PhotonTree;
 use prism::integrator::photon::Photon;
 use prism::sampling::rng::{hash, SplitMix64};
@@ -40,11 +40,19 @@ fn photons(scene: &Scene, seed: u64) -> (Vec<Photon>, Vec<Photon>) {
             for i in c * 4096..((c + 1) * 4096).min(PATHS) {
                 let mut rng = SplitMix64::new(hash(&[seed, i]));
                 if let Some(e) = sources.emit(scene, &mut rng) {
-                    trace(scene, &e, &mut rng, 8, false, |store, ph| match store {
-                        Store::Surface => s.push(ph),
-                        Store::Volume => v.push(ph),
-                        Store::Beam { .. } => {}
-                    });
+                    trace(
+                        scene,
+                        &e,
+                        &mut rng,
+                        8,
+                        false,
+                        MediaStore::Points,
+                        |store, ph| match store {
+                            Store::Surface => s.push(ph),
+                            Store::Volume => v.push(ph),
+                            Store::Beam { .. } => {}
+                        },
+                    );
                 }
             }
             (s, v)

@@ -61,6 +61,8 @@ pub fn render(
     progress: &dyn Progress,
     cancel: &AtomicBool,
 ) -> (Film, RenderStats) {
+    // volmap's seconds include building its maps.
+    let start = Instant::now();
     match scene.settings.integrator {
         IntegratorKind::LightPath => return render_light_paths(scene, opts, progress, cancel),
         IntegratorKind::Sppm | IntegratorKind::PhotonMap => {
@@ -81,7 +83,6 @@ pub fn render(
         }
         _ => {}
     }
-    let start = Instant::now();
     let wf = scene
         .settings
         .wavefront

@@ -6,7 +6,7 @@
 //! that the tolerance is at least four of them, so a correct estimator fails with
 //! probability below 1e-4; seeds are fixed, so every test is deterministic.
 
-use prism::integrator::photon::tracer::{trace, PhotonSources, Store};
+use prism::integrator::photon::tracer::{trace, MediaStore, PhotonSources, Store};
 use prism::integrator::photon::tree::PhotonTree;
 use prism::integrator::photon::Photon;
 use prism::light::Light;
@@ -44,11 +44,19 @@ fn surface_photons(scene: &Scene, n: u64, max_depth: u32) -> Vec<Photon> {
     for i in 0..n {
         let mut rng = SplitMix64::new(hash(&[7, i]));
         if let Some(e) = sources.emit(scene, &mut rng) {
-            trace(scene, &e, &mut rng, max_depth, true, |s, ph| {
-                if s == Store::Surface {
-                    out.push(ph)
-                }
-            });
+            trace(
+                scene,
+                &e,
+                &mut rng,
+                max_depth,
+                true,
+                MediaStore::Nothing,
+                |s, ph| {
+                    if s == Store::Surface {
+                        out.push(ph)
+                    }
+                },
+            );
         }
     }
     out
@@ -225,12 +233,6 @@ Integrator "photonmap" "integer maxdepth" 1 "integer photons" 1000000 "bool dire
         eprintln!("photonmap {gather}: mean ratio {mean:.4}");
         assert!((mean - 1.0).abs() < 0.02, "{gather}: mean ratio {mean}");
     }
-}
-
-/// The mean luminance of `scene` rendered with `seed`.
-fn image_mean(scene: &Scene, seed: u64) -> f64 {
-    let rgb = render_seeded(scene, seed).to_rgb(1.0);
-    rgb.iter().map(|&p| luminance(p) as f64).sum::<f64>() / rgb.len() as f64
 }
 
 /// The mean xy chromaticity of a rendered image.
@@ -721,52 +723,22 @@ AttributeEnd
     assert!((row_of(y450) - row_of(y650)).abs() > 15.0);
 }
 
-/// Smoke in a uniform grid of varying density over a floor, lit by a warm area light
-/// and a dim sky; 40x32 pixels.
+/// The smoke plume under a warm area light and a dim sky.
 fn smoke_scene(integrator: &str, spp: u32) -> String {
-    format!(
-        r#"LookAt 0.2 1.1 4.6  0 0.8 0  0 1 0
-Camera "perspective" "float fov" 38
-Film "rgb" "integer xresolution" 40 "integer yresolution" 32
-Sampler "independent" "integer pixelsamples" {spp}
-Integrator {integrator}
-WorldBegin
-LightSource "infinite" "rgb L" [ 0.10 0.12 0.16 ]
+    let lights = r#"LightSource "infinite" "rgb L" [ 0.10 0.12 0.16 ]
 AttributeBegin
   AreaLightSource "diffuse" "blackbody L" [ 4500 ] "float scale" 14
   Translate -3.2 2.6 1.2
   Rotate 60 0 0 1
   Shape "trianglemesh" "integer indices" [ 0 1 2 0 2 3 ] "point3 P" [ -0.6 0 -0.6  0.6 0 -0.6  0.6 0 0.6  -0.6 0 0.6 ]
-AttributeEnd
-Material "diffuse" "rgb reflectance" [ 0.55 0.55 0.52 ]
-Shape "trianglemesh" "integer indices" [ 0 1 2 0 2 3 ] "point3 P" [ -8 0 -8  -8 0 8  8 0 8  8 0 -8 ]
-MakeNamedMedium "smoke" "string type" "uniformgrid" "integer nx" 2 "integer ny" 3 "integer nz" 2
-  "point3 p0" [ -0.5 0 -0.5 ] "point3 p1" [ 0.5 1.8 0.5 ]
-  "float density" [ 0.2 1 1 0.3  2 0.5 0.8 1.5  1 1 0.1 0.7 ]
-  "rgb sigma_a" [ 0.5 0.5 0.5 ] "rgb sigma_s" [ 4 4 4 ] "float g" 0.3
-AttributeBegin
-  MediumInterface "smoke" ""
-  Material "interface"
-  Translate 0 0.9 0
-  Scale 0.5 0.9 0.5
-  Shape "trianglemesh" "integer indices" [ 0 2 1 0 3 2  4 5 6 4 6 7  0 1 5 0 5 4  2 3 7 2 7 6  1 2 6 1 6 5  0 4 7 0 7 3 ]
-    "point3 P" [ -1 -1 -1  1 -1 -1  1 1 -1  -1 1 -1  -1 -1 1  1 -1 1  1 1 1  -1 1 1 ]
-AttributeEnd
-"#
-    )
+AttributeEnd"#;
+    smoke_plume(integrator, spp, lights, "4 4 4")
 }
 
 /// SPPM with `params` (4 seeds) against volpath (256 spp), the mean luminance of the
 /// image within 2.4 % and of its lower half within 4.4 %.
 fn smoke_against_volpath(params: &str) {
-    let mean = |film: &prism::film::Film, rows: std::ops::Range<usize>| {
-        let rgb = film.to_rgb(1.0);
-        let px: Vec<f64> = rows
-            .flat_map(|y| (0..40).map(move |x| y * 40 + x))
-            .map(|i| luminance(rgb[i]) as f64)
-            .collect();
-        px.iter().sum::<f64>() / px.len() as f64
-    };
+    let mean = mean_luminance;
     let sppm = scene(&smoke_scene(
         &format!(r#""sppm" "integer maxdepth" 8 {params}"#),
         32,
@@ -878,15 +850,8 @@ AttributeEnd
 /// mean luminance within `tol`.
 fn emissive_gas_over(floor: &str, direct_photons: bool, iterations: u32, tol: f64) {
     let src = |integrator: &str, spp: u32| gas_scene(floor, integrator, spp);
-    let floor_mean = |film: &prism::film::Film| {
-        // The lower third of the image: floor only, in front of the gas.
-        let rgb = film.to_rgb(1.0);
-        let px: Vec<f64> = (16..24)
-            .flat_map(|y| (0..32).map(move |x| y * 32 + x))
-            .map(|i| luminance(rgb[i]) as f64)
-            .collect();
-        px.iter().sum::<f64>() / px.len() as f64
-    };
+    // The lower third of the image: floor only, in front of the gas.
+    let floor_mean = |film: &prism::film::Film| mean_luminance(film, 16..24);
     let sppm = scene(&src(
         &format!(
             r#""sppm" "integer maxdepth" 3 "integer photonsperiteration" 100000 "float radius" 0.05 "bool directphotons" {direct_photons}"#
@@ -1046,14 +1011,7 @@ AttributeEnd
 /// seeds' means agreed with the path tracer's within 0.3 %.
 #[test]
 fn the_final_gather_counts_each_path_once() {
-    let lum = |film: &prism::film::Film, rows: std::ops::Range<usize>| {
-        let rgb = film.to_rgb(1.0);
-        let px: Vec<f64> = rows
-            .flat_map(|y| (0..32).map(move |x| y * 32 + x))
-            .map(|i| luminance(rgb[i]) as f64)
-            .collect();
-        px.iter().sum::<f64>() / px.len() as f64
-    };
+    let lum = mean_luminance;
     let path = render_seeded(
         &scene(&glass_box(r#""path" "integer maxdepth" 8"#, 1024)),
         1,

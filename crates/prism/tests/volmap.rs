@@ -76,15 +76,14 @@ fn intensity_y(scene: &Scene) -> f64 {
 /// The marched single scattering along rays through the slab equals the integral by
 /// quadrature within 0.5 %, at three points (near the side the light shines in from, the
 /// middle, the far corner). An orthographic camera with a screen window 1e-4 wide sees
-/// one ray; the march's jitter varies over the samples (the estimate's only noise: 64
-/// samples of a smooth integrand over 40 steps, far below 0.1 %). The film's conversion
-/// of the lamp's spectrum to luminance is calibrated out: the same camera renders a
-/// diffuse plane under the lamp (no fog), whose radiance rho / pi I cos / r^2 is known,
-/// and the slab's ratio to the quadrature is taken relative to the plane's (which is
-/// itself within 1 % of one; it reads 0.9994). The march reads 0.38-0.43 % above the
-/// quadrature at the three points, as volpath does (below): a shared 0.4 % not yet
-/// explained (it stays with g = 0 and with almost no extinction), inside the issue's
-/// 0.5 % but only just.
+/// one ray. The film's conversion of the lamp's spectrum to luminance is calibrated
+/// out: the same camera renders a diffuse plane under the lamp (no fog), whose radiance
+/// rho / pi I cos / r^2 is known, and the slab's ratio to the quadrature is taken
+/// relative to the plane's (itself within 1 % of one). Noise, measured over 24 seeds at
+/// 64 spp: 0.21 % per render at the middle point (the wavelengths' sampling; the 24
+/// seeds' mean was 1.001 of a 4096-spp render, within 2.2 standard errors), so at the
+/// 4096 spp used here 0.026 %, the plane's 0.021 %: four combined standard deviations
+/// are 0.13 %, inside the issue's 0.5 %.
 #[test]
 fn the_march_equals_the_single_scattering_integral() {
     for (x0, y0) in [(0.7, 0.8), (0.0, 0.0), (-0.8, -0.8)] {
@@ -92,18 +91,15 @@ fn the_march_equals_the_single_scattering_integral() {
             r#"LookAt {x0} {y0} 5  {x0} {y0} 0  0 1 0
 Camera "orthographic" "float screenwindow" [-1e-4 1e-4 -1e-4 1e-4]"#
         );
-        let mean = |s: &Scene| {
-            let rgb = render_seeded(s, 1).to_rgb(1.0);
-            rgb.iter().map(|&p| luminance(p) as f64).sum::<f64>() / rgb.len() as f64
-        };
-        let s = scene(&slab(&camera, r#""volmap" "integer maxdepth" 1"#, 64, 2));
+        let mean = |s: &Scene| image_mean(s, 1);
+        let s = scene(&slab(&camera, r#""volmap" "integer maxdepth" 1"#, 4096, 2));
         let i_y = intensity_y(&s);
         let ratio = mean(&s) / (i_y * single_scattering(x0, y0));
         // The plane z = 0 alone, rho = 0.5.
         let plane = scene(&format!(
             r#"{camera}
 Film "rgb" "integer xresolution" 2 "integer yresolution" 2
-Sampler "independent" "integer pixelsamples" 4
+Sampler "independent" "integer pixelsamples" 4096
 Integrator "volmap" "integer maxdepth" 1
 WorldBegin
 LightSource "point" "point3 from" [0.8 1.5 0.5] "rgb I" [3 3 3]
@@ -125,54 +121,34 @@ Shape "trianglemesh" "integer indices" [0 1 2 0 2 3] "point3 P" [-3 -3 0  3 -3 0
 }
 
 /// The whole slab seen in perspective: volmap against volpath with one scattering event
-/// (maxdepth 1), mean luminance within 1 %. volpath at 1024 spp varies by under 0.3 %
-/// from seed to seed (measured over four seeds) and volmap (16 spp) by under 0.1 %.
+/// (maxdepth 1), mean luminance within 1 %. Noise, measured over four seeds: volmap at
+/// 16 spp varies by 0.24 % and volpath at 1024 spp by 0.22 %, so at the 64 and 4096 spp
+/// used here by 0.12 % and 0.11 %: four combined standard deviations are 0.65 %.
 #[test]
 fn volmap_matches_single_scattering_volpath() {
     let camera = r#"LookAt 0 0 5  0 0 0  0 1 0
 Camera "perspective" "float fov" 30"#;
-    let mean = |integrator: &str, spp: u32| {
-        let s = scene(&slab(camera, integrator, spp, 32));
-        let rgb = render_seeded(&s, 1).to_rgb(1.0);
-        rgb.iter().map(|&p| luminance(p) as f64).sum::<f64>() / rgb.len() as f64
-    };
-    let a = mean(r#""volmap" "integer maxdepth" 1"#, 16);
-    let b = mean(r#""volpath" "integer maxdepth" 1"#, 1024);
+    let mean =
+        |integrator: &str, spp: u32| image_mean(&scene(&slab(camera, integrator, spp, 32)), 1);
+    let a = mean(r#""volmap" "integer maxdepth" 1"#, 64);
+    let b = mean(r#""volpath" "integer maxdepth" 1"#, 4096);
     eprintln!("volmap {a:.6}, volpath {b:.6}, ratio {:.4}", a / b);
     assert!((a / b - 1.0).abs() < 0.01, "volmap {a}, volpath {b}");
 }
 
-/// Smoke in a uniform grid of varying density over a floor, under a spot light.
+/// The smoke plume (chromatic: sigma_s 3, 2.5, 2) under a spot light.
 fn smoke(integrator: &str, spp: u32) -> String {
-    format!(
-        r#"LookAt 0.2 1.1 4.6  0 0.8 0  0 1 0
-Camera "perspective" "float fov" 38
-Film "rgb" "integer xresolution" 40 "integer yresolution" 32
-Sampler "independent" "integer pixelsamples" {spp}
-Integrator {integrator}
-WorldBegin
-LightSource "spot" "point3 from" [-2 3 1] "point3 to" [0 0.6 0] "float coneangle" 25 "float conedeltaangle" 5 "blackbody I" [4500] "float scale" 30
-Material "diffuse" "rgb reflectance" [ 0.55 0.55 0.52 ]
-Shape "trianglemesh" "integer indices" [ 0 1 2 0 2 3 ] "point3 P" [ -8 0 -8  -8 0 8  8 0 8  8 0 -8 ]
-MakeNamedMedium "smoke" "string type" "uniformgrid" "integer nx" 2 "integer ny" 3 "integer nz" 2
-  "point3 p0" [ -0.5 0 -0.5 ] "point3 p1" [ 0.5 1.8 0.5 ]
-  "float density" [ 0.2 1 1 0.3  2 0.5 0.8 1.5  1 1 0.1 0.7 ]
-  "rgb sigma_a" [ 0.5 0.5 0.5 ] "rgb sigma_s" [ 3 2.5 2 ] "float g" 0.3
-AttributeBegin
-  MediumInterface "smoke" ""
-  Material "interface"
-  Translate 0 0.9 0
-  Scale 0.5 0.9 0.5
-  Shape "trianglemesh" "integer indices" [ 0 2 1 0 3 2  4 5 6 4 6 7  0 1 5 0 5 4  2 3 7 2 7 6  1 2 6 1 6 5  0 4 7 0 7 3 ]
-    "point3 P" [ -1 -1 -1  1 -1 -1  1 1 -1  -1 1 -1  -1 -1 1  1 -1 1  1 1 1  -1 1 1 ]
-AttributeEnd
-"#
-    )
+    let spot = r#"LightSource "spot" "point3 from" [-2 3 1] "point3 to" [0 0.6 0] "float coneangle" 25 "float conedeltaangle" 5 "blackbody I" [4500] "float scale" 30"#;
+    smoke_plume(integrator, spp, spot, "3 2.5 2")
 }
 
 /// A chromatic density grid under a spot light: volmap at its default resolution
 /// against volpath with one scattering event (the floor takes its direct light through
-/// the smoke in both), per-pixel relMSE at most 1 % and the mean within 1 %.
+/// the smoke in both), per-pixel relMSE at most 1 % (the issue's target; it reads 9e-4,
+/// volpath's own noise included) and the mean within 1 %. Noise, measured over four
+/// seeds: the means vary by 0.12 % (volmap, 64 spp) and 0.06 % (volpath, 2048 spp),
+/// four combined standard deviations 0.53 %; the four seeds' means were 0.9985 of
+/// volpath's.
 #[test]
 fn volmap_renders_a_smoke_grid_as_single_scattering_volpath() {
     let a = render_seeded(&scene(&smoke(r#""volmap" "integer maxdepth" 1"#, 64)), 1).to_rgb(1.0);

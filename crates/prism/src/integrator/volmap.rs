@@ -29,22 +29,19 @@
 
 use crate::geometry::ray::offset_ray_origin;
 use crate::geometry::{Bounds3, Ray};
-use crate::integrator::volpath::{medium_at, sample_ld, Scatter};
+use crate::integrator::volpath::{medium_at, sample_ld, walk_shadow_ray, Scatter};
 use crate::integrator::RayCounter;
 use crate::light::Light;
-use crate::material::{Bsdf, Material, MaterialEvalContext, TransportMode};
+use crate::material::{Bsdf, MaterialEvalContext, TransportMode};
 use crate::medium::{Medium, MediumId, MediumModel};
 use crate::sampling::Sampler;
-use crate::scene::{Scene, ShadowHit};
+use crate::scene::Scene;
 use crate::spectrum::{SampledSpectrum, SampledWavelengths};
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
 /// Grid vertices along the longest side of a medium's box, by default.
 pub const DEFAULT_RESOLUTION: u32 = 64;
-
-/// Interfaces a ray crosses at most in a row.
-const MAX_CROSSINGS: u32 = 256;
 
 /// Most steps a ray's stretch of medium is cut into.
 const MAX_STEPS: u32 = 1 << 16;
@@ -100,33 +97,30 @@ struct MediumGrid {
 }
 
 impl MediumGrid {
-    /// The interpolated values at `p` (clamped to the grid) into `out`.
-    fn lookup(&self, light: &[f32], p: Vec3, out: &mut [f32]) {
+    /// The eight vertices around `p` (clamped to the grid) and their trilinear weights,
+    /// as offsets into a light's values.
+    fn corners(&self, p: Vec3) -> [(usize, f32); 8] {
         let g = ((p - self.lo) / self.cell - 0.5).max(Vec3::ZERO);
         let mut i = [0usize; 3];
         let mut f = [0.0f32; 3];
         for a in 0..3 {
-            let max = (self.res[a] - 1) as f32;
-            let x = g[a].min(max);
-            let k = (x as usize).min(self.res[a].saturating_sub(2));
-            i[a] = k;
-            f[a] = if self.res[a] > 1 { x - k as f32 } else { 0.0 };
+            // res >= 2 on every axis.
+            let x = g[a].min((self.res[a] - 1) as f32);
+            i[a] = (x as usize).min(self.res[a] - 2);
+            f[a] = x - i[a] as f32;
         }
+        std::array::from_fn(|corner| {
+            let d = [corner & 1, (corner >> 1) & 1, (corner >> 2) & 1];
+            let w = (0..3).fold(1.0, |w, a| w * if d[a] == 1 { f[a] } else { 1.0 - f[a] });
+            let (x, y, z) = (i[0] + d[0], i[1] + d[1], i[2] + d[2]);
+            (((z * self.res[1] + y) * self.res[0] + x) * self.stride, w)
+        })
+    }
+
+    /// A light's values interpolated at `corners` into `out`.
+    fn interpolate(&self, light: &[f32], corners: &[(usize, f32); 8], out: &mut [f32]) {
         out.iter_mut().for_each(|v| *v = 0.0);
-        for corner in 0..8 {
-            let (dx, dy, dz) = (corner & 1, (corner >> 1) & 1, (corner >> 2) & 1);
-            let w = (if dx == 1 { f[0] } else { 1.0 - f[0] })
-                * (if dy == 1 { f[1] } else { 1.0 - f[1] })
-                * (if dz == 1 { f[2] } else { 1.0 - f[2] });
-            if w == 0.0 {
-                continue;
-            }
-            let (x, y, z) = (
-                (i[0] + dx).min(self.res[0] - 1),
-                (i[1] + dy).min(self.res[1] - 1),
-                (i[2] + dz).min(self.res[2] - 1),
-            );
-            let v = ((z * self.res[1] + y) * self.res[0] + x) * self.stride;
+        for &(v, w) in corners {
             for (o, val) in out.iter_mut().zip(&light[v..v + self.stride]) {
                 *o += w * val;
             }
@@ -215,57 +209,32 @@ impl VolMaps {
 
 /// The visibility and each medium's optical depth along the shadow ray from `p` (in
 /// medium `medium`) to `src`, into `out` (visibility first).
-fn shadow_depths(scene: &Scene, p: Vec3, src: Source, mut medium: MediumId, out: &mut [f32]) {
+fn shadow_depths(scene: &Scene, p: Vec3, src: Source, medium: MediumId, out: &mut [f32]) {
     out.iter_mut().for_each(|v| *v = 0.0);
     let lambda = SampledWavelengths::from_parts([550.0; 4], [1.0; 4]);
     let target = match src {
         Source::Point(q) => q,
         Source::Direction(w, far) => p + w * far,
     };
-    let mut o = p;
-    for _ in 0..MAX_CROSSINGS {
-        let to = target - o;
-        let dist = to.length();
-        if !(dist > 0.0) {
-            break;
-        }
-        let ray = Ray {
-            o,
-            d: to / dist,
-            time: 0.0,
-        };
-        let t_end = dist * (1.0 - 1e-4);
-        let hit = match scene.intersect_shadow(&ray, t_end) {
-            ShadowHit::None => None,
-            ShadowHit::Blocked => return,
-            ShadowHit::Surface(s) => {
-                let ctx = MaterialEvalContext::new(s.hit.p, s.hit.n, s.hit.uv, s.wo);
-                if !matches!(
-                    scene.materials[s.material as usize].resolve(&ctx),
-                    Material::Interface
-                ) {
-                    return;
-                }
-                Some(s)
+    let mut rays = RayCounter::default();
+    let visible = walk_shadow_ray(
+        scene,
+        (p, p),
+        (target, target),
+        medium,
+        0.0,
+        &mut rays,
+        |s| {
+            // The medium of a stretch is the one on the side of the surface it ends at (a
+            // vertex's own medium is only assumed until the first surface that bounds media
+            // says otherwise: vertices of a box around a medium may lie outside it).
+            if let Some(i) = s.arriving.unwrap_or(s.medium).index() {
+                out[1 + i] += density_integral(&scene.media[i], &s.ray, s.t_max, &lambda);
             }
-        };
-        let t = hit.as_ref().map_or(dist, |s| s.t);
-        // The medium of the stretch is the one on the side of the surface it ends at
-        // (a vertex's own medium is only assumed until the first surface that bounds
-        // media says otherwise: vertices of a box around a medium may lie outside it).
-        if let Some(s) = &hit {
-            medium = s.media.medium_towards(s.hit.n, -ray.d, medium);
-        }
-        if let Some(i) = medium.index() {
-            out[1 + i] += density_integral(&scene.media[i], &ray, t, &lambda);
-        }
-        let Some(s) = hit else {
-            break;
-        };
-        medium = s.media.medium_towards(s.hit.n, ray.d, medium);
-        o = offset_ray_origin(s.hit.p, s.hit.n, ray.d);
-    }
-    out[0] = 1.0;
+            true
+        },
+    );
+    out[0] = if visible.is_some() { 1.0 } else { 0.0 };
 }
 
 /// The integral of `m`'s density along `ray` up to `t` (midpoint rule for grids).
@@ -343,17 +312,13 @@ pub fn li(
         }
         let ctx = MaterialEvalContext::new(si.hit.p, si.hit.n, si.hit.uv, si.wo);
         let material = scene.materials[si.material as usize].resolve(&ctx);
-        let bxdf = if matches!(material, Material::Interface) {
-            None
-        } else {
-            material.bxdf_for_path(&ctx, lambda)
-        };
-        let Some(bxdf) = &bxdf else {
-            crossings += 1;
-            if crossings > MAX_CROSSINGS {
+        let Some(bxdf) = &material.bxdf_for_path(&ctx, lambda) else {
+            // A surface that only bounds media.
+            let Some(next) = crate::integrator::through_interface(si, &ray, medium, &mut crossings)
+            else {
                 break;
-            }
-            (ray, medium) = crate::integrator::through_interface(si, &ray, medium);
+            };
+            (ray, medium) = next;
             continue;
         };
         crossings = 0;
@@ -452,6 +417,9 @@ fn march(
     let h = len / n as f32;
     let homogeneous = m.uniform_extinction(lambda).is_some();
     let emissive = m.is_emissive();
+    // The media admitted have one phase function throughout, and sigma_s is the density
+    // times `sigma_s0`: only emission needs the medium's properties at each step.
+    let phase = m.properties(ray.o, lambda).phase;
     let wo = -ray.d;
     let mut acc = 0.0f32;
     let mut l = SampledSpectrum::ZERO;
@@ -461,8 +429,8 @@ fn march(
         let density = if homogeneous { 1.0 } else { m.density_at(x) };
         if density > 0.0 {
             let tr = crate::medium::transmittance(st, acc + density * jitter * h);
-            let mp = m.properties(x, lambda);
             let mut inscatter = SampledSpectrum::ZERO;
+            let mut corners = None;
             for (i, light) in scene.lights.iter().enumerate() {
                 let Some(map) = &grid.lights[i] else {
                     continue;
@@ -481,17 +449,19 @@ fn march(
                 if ls.l.is_zero() {
                     continue;
                 }
-                grid.lookup(map, x, values);
+                // One set of trilinear weights for all the lights at this point.
+                let corners = corners.get_or_insert_with(|| grid.corners(x));
+                grid.interpolate(map, corners, values);
                 let mut depth = SampledSpectrum::ZERO;
                 for (j, d) in values[1..].iter().enumerate() {
                     depth += sigma_t0[j] * *d;
                 }
-                let t_light = SampledSpectrum(glam::Vec4::splat(values[0].clamp(0.0, 1.0)))
-                    * SampledSpectrum((-depth.0).exp());
-                inscatter += ls.l * t_light * mp.phase.p(wo, ls.wi);
+                let t_light = crate::medium::transmittance(depth, 1.0) * values[0];
+                inscatter += ls.l * t_light * phase.p(wo, ls.wi);
             }
             let mut src = sigma_s0 * density * inscatter;
             if emissive {
+                let mp = m.properties(x, lambda);
                 src += mp.sigma_a * mp.le;
             }
             l += tr * src * h;

@@ -22,9 +22,7 @@ use crate::scene::{Scene, ShadowHit, SurfaceInteraction, NO_LIGHT};
 use crate::spectrum::{SampledSpectrum, SampledWavelengths};
 use glam::Vec3;
 
-/// Shadow rays cross at most this many interface surfaces (a guard against a ray
-/// trapped between coincident interfaces).
-const MAX_INTERFACE_CROSSINGS: u32 = 256;
+use crate::integrator::MAX_CROSSINGS;
 
 /// Where the last real scattering happened, for the light-sampling density of emission
 /// found by the next ray.
@@ -446,7 +444,7 @@ pub(crate) fn sample_ld(
         return SampledSpectrum::ZERO;
     }
     let p_l = pmf * ls.pdf;
-    let (f_hat, scatter_pdf, o, mut ray_medium) = match *scatter {
+    let (f_hat, scatter_pdf, o, ray_medium) = match *scatter {
         Scatter::Surface { si, bsdf, wo, .. } => {
             let (f, pdf, cos) = bsdf.eval_with_local_wo(wo, ls.wi, TransportMode::Radiance);
             (
@@ -474,57 +472,34 @@ pub(crate) fn sample_ld(
     let mut t_ray = SampledSpectrum::ONE;
     let mut r_l = SampledSpectrum::ONE;
     let mut r_u = SampledSpectrum::ONE;
-    let mut o = o;
-    // Where the current stretch of medium really starts: the surface point, not the ray
-    // origin offset from it (1e-4 of the scene's scale, which would otherwise be left out
-    // of every medium the shadow ray enters).
-    let mut seg_start = match *scatter {
+    // The stretch of medium really starts at the surface point, not the ray origin
+    // offset from it (1e-4 of the scene's scale, which would otherwise be left out of
+    // every medium the shadow ray enters).
+    let start = match *scatter {
         Scatter::Surface { si, .. } => si.hit.p,
         Scatter::Medium { p, .. } => p,
     };
-    let mut last_d = ls.wi;
-    for _ in 0..MAX_INTERFACE_CROSSINGS {
-        let to = target - o;
-        let dist = to.length();
-        if !(dist > 0.0) {
-            break;
-        }
-        let ray = Ray {
-            o,
-            d: to / dist,
-            time,
-        };
-        last_d = ray.d;
-        let t_end = dist * (1.0 - 1e-4);
-        rays.shadow += 1;
-        let si = match scene.intersect_shadow(&ray, t_end) {
-            ShadowHit::None => None,
-            ShadowHit::Blocked => return SampledSpectrum::ZERO,
-            ShadowHit::Surface(s) if is_interface(scene, &s) => Some(s),
-            ShadowHit::Surface(_) => return SampledSpectrum::ZERO,
-        };
-        let mut slot = None;
-        let m = if ray_medium == medium && current.is_some() {
-            current
-        } else {
-            medium_at(scene, ray_medium, lambda, &mut slot)
-        };
-        if let Some(m) = m {
-            // The medium's stretch: from the true start to the next surface, or to the
-            // light point itself (not the offset target).
-            let back = (ray.o - seg_start).dot(ray.d).max(0.0);
-            let t_end_medium = si
-                .as_ref()
-                .map_or((ls.p_light - ray.o).dot(ray.d).max(t_end), |s| s.t);
-            let ray = Ray {
-                o: ray.o - ray.d * back,
-                d: ray.d,
-                time: ray.time,
+    let walked = walk_shadow_ray(
+        scene,
+        (start, o),
+        (target, ls.p_light),
+        ray_medium,
+        time,
+        rays,
+        |stretch| {
+            let mut slot = None;
+            let m = if stretch.medium == medium && current.is_some() {
+                current
+            } else {
+                medium_at(scene, stretch.medium, lambda, &mut slot)
             };
-            let t_max = t_end_medium + back;
+            let Some(m) = m else {
+                return true;
+            };
+            let (ray, t_max) = (&stretch.ray, stretch.t_max);
             if let Some(sigma_t) = m.uniform_extinction(lambda) {
-                // Closed form: the estimate is exact, and the path found by unidirectional
-                // sampling had the probability of crossing it.
+                // Closed form: the estimate is exact, and the path found by
+                // unidirectional sampling had the probability of crossing it.
                 let tr = crate::medium::transmittance(sigma_t, t_max);
                 t_ray *= tr;
                 r_u *= tr;
@@ -557,17 +532,12 @@ pub(crate) fn sample_ld(
                 r_l *= w;
                 r_u *= w;
             }
-        }
-        if t_ray.is_zero() || !t_ray.is_finite() {
-            return SampledSpectrum::ZERO;
-        }
-        let Some(s) = si else {
-            break;
-        };
-        ray_medium = s.media.medium_towards(s.hit.n, ray.d, ray_medium);
-        o = offset_ray_origin(s.hit.p, s.hit.n, ray.d);
-        seg_start = s.hit.p;
-    }
+            !t_ray.is_zero() && t_ray.is_finite()
+        },
+    );
+    let Some((ray_medium, last_d)) = walked else {
+        return SampledSpectrum::ZERO;
+    };
 
     let mut r_u = if surface_mis {
         r_u * r_p * scatter_pdf
@@ -671,9 +641,90 @@ fn majorant_at(m: &Medium, p: Vec3, d: Vec3, lambda: &SampledWavelengths) -> Sam
         .map_or(SampledSpectrum::ZERO, |s| s.sigma_maj)
 }
 
+/// A stretch of a shadow ray between surfaces that only bound media.
+pub(crate) struct ShadowStretch {
+    /// From the stretch's true start (a surface point, not the origin offset from it),
+    /// unit direction.
+    pub ray: Ray,
+    pub t_max: f32,
+    /// The medium the ray is in, tracked from its start.
+    pub medium: MediumId,
+    /// The medium on the side of the surface the stretch ends at that the ray arrives
+    /// from (None where it ends at the light).
+    pub arriving: Option<MediumId>,
+}
+
+/// Walks a shadow ray from `start` (its origin offset from it `o`) to `target` (the
+/// light point `end`, or a point offset from it), through surfaces that only bound
+/// media, starting in `medium`: `f` is called with each stretch and returns whether the
+/// ray goes on. Returns the medium the ray arrives in and its last direction, or None
+/// if an opaque surface blocks it or `f` stopped it.
+#[inline]
+pub(crate) fn walk_shadow_ray(
+    scene: &Scene,
+    (start, mut o): (Vec3, Vec3),
+    (target, end): (Vec3, Vec3),
+    mut medium: MediumId,
+    time: f32,
+    rays: &mut RayCounter,
+    mut f: impl FnMut(&ShadowStretch) -> bool,
+) -> Option<(MediumId, Vec3)> {
+    let mut seg_start = start;
+    let mut last_d = (target - o).normalize_or_zero();
+    for _ in 0..MAX_CROSSINGS {
+        let to = target - o;
+        let dist = to.length();
+        if !(dist > 0.0) {
+            break;
+        }
+        let ray = Ray {
+            o,
+            d: to / dist,
+            time,
+        };
+        last_d = ray.d;
+        let t_end = dist * (1.0 - 1e-4);
+        rays.shadow += 1;
+        let si = match scene.intersect_shadow(&ray, t_end) {
+            ShadowHit::None => None,
+            ShadowHit::Blocked => return None,
+            ShadowHit::Surface(s) if is_interface(scene, &s) => Some(s),
+            ShadowHit::Surface(_) => return None,
+        };
+        // The medium's stretch: from the true start to the next surface, or to the
+        // light point itself (not the offset target).
+        let back = (ray.o - seg_start).dot(ray.d).max(0.0);
+        let t_stop = si
+            .as_ref()
+            .map_or((end - ray.o).dot(ray.d).max(t_end), |s| s.t);
+        let stretch = ShadowStretch {
+            ray: Ray {
+                o: ray.o - ray.d * back,
+                d: ray.d,
+                time,
+            },
+            t_max: t_stop + back,
+            medium,
+            arriving: si
+                .as_ref()
+                .map(|s| s.media.medium_towards(s.hit.n, -ray.d, medium)),
+        };
+        if !f(&stretch) {
+            return None;
+        }
+        let Some(s) = si else {
+            break;
+        };
+        medium = s.media.medium_towards(s.hit.n, ray.d, medium);
+        o = offset_ray_origin(s.hit.p, s.hit.n, ray.d);
+        seg_start = s.hit.p;
+    }
+    Some((medium, last_d))
+}
+
 /// True if the surface only bounds media (shadow rays pass through it).
 #[inline]
-fn is_interface(scene: &Scene, si: &SurfaceInteraction) -> bool {
+pub(crate) fn is_interface(scene: &Scene, si: &SurfaceInteraction) -> bool {
     let m = &scene.materials[si.material as usize];
     match m {
         Material::Interface => true,

@@ -132,3 +132,51 @@ pub fn grey_png(path: &Path, w: u32, h: u32, bytes: &[u8]) {
     )
     .unwrap();
 }
+
+/// The mean luminance of the rows `rows` of `film` (all of them: `0..film.height`).
+pub fn mean_luminance(film: &Film, rows: std::ops::Range<usize>) -> f64 {
+    let rgb = film.to_rgb(1.0);
+    let w = film.width as usize;
+    let px = &rgb[rows.start * w..rows.end * w];
+    px.iter()
+        .map(|&p| prism::spectrum::color::luminance(p) as f64)
+        .sum::<f64>()
+        / px.len() as f64
+}
+
+/// The mean luminance of `scene` rendered with `seed`.
+pub fn image_mean(scene: &Scene, seed: u64) -> f64 {
+    let film = render_seeded(scene, seed);
+    mean_luminance(&film, 0..film.height as usize)
+}
+
+/// The smoke plume of the media tests (no lights; 40x32 pixels, seen from the front): a
+/// grey floor, and a uniform grid of 2x3x2 varying densities (sigma_a 0.5, sigma_s
+/// `sigma_s`, Henyey-Greenstein g 0.3) over [-0.5, 0.5] x [0, 1.8] x [-0.5, 0.5] in a box
+/// of interface, rendered by `integrator` with `spp` samples.
+pub fn smoke_plume(integrator: &str, spp: u32, lights: &str, sigma_s: &str) -> String {
+    format!(
+        r#"LookAt 0.2 1.1 4.6  0 0.8 0  0 1 0
+Camera "perspective" "float fov" 38
+Film "rgb" "integer xresolution" 40 "integer yresolution" 32
+Sampler "independent" "integer pixelsamples" {spp}
+Integrator {integrator}
+WorldBegin
+{lights}
+Material "diffuse" "rgb reflectance" [ 0.55 0.55 0.52 ]
+Shape "trianglemesh" "integer indices" [ 0 1 2 0 2 3 ] "point3 P" [ -8 0 -8  -8 0 8  8 0 8  8 0 -8 ]
+MakeNamedMedium "smoke" "string type" "uniformgrid" "integer nx" 2 "integer ny" 3 "integer nz" 2
+  "point3 p0" [ -0.5 0 -0.5 ] "point3 p1" [ 0.5 1.8 0.5 ]
+  "float density" [ 0.2 1 1 0.3  2 0.5 0.8 1.5  1 1 0.1 0.7 ]
+  "rgb sigma_a" [ 0.5 0.5 0.5 ] "rgb sigma_s" [ {sigma_s} ] "float g" 0.3
+AttributeBegin
+  MediumInterface "smoke" ""
+  Material "interface"
+  Translate 0 0.9 0
+  Scale 0.5 0.9 0.5
+  Shape "trianglemesh" "integer indices" [ 0 2 1 0 3 2  4 5 6 4 6 7  0 1 5 0 5 4  2 3 7 2 7 6  1 2 6 1 6 5  0 4 7 0 7 3 ]
+    "point3 P" [ -1 -1 -1  1 -1 -1  1 1 -1  -1 1 -1  -1 -1 1  1 -1 1  1 1 1  -1 1 1 ]
+AttributeEnd
+"#
+    )
+}

@@ -99,14 +99,6 @@ impl BeamMap {
         }
     }
 
-    pub fn len(&self) -> usize {
-        self.beams.len()
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.beams.is_empty()
-    }
-
     /// Bytes held.
     pub fn memory(&self) -> usize {
         self.beams.capacity() * std::mem::size_of::<Beam>() + self.tree.memory()

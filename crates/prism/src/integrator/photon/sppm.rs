@@ -25,7 +25,7 @@
 //! `photons` photons, gathered at a fixed radius by every camera sample.
 
 use super::beams::{Beam, BeamMap};
-use super::tracer::{lanes, trace, PhotonSources, Store};
+use super::tracer::{lanes, trace, MediaStore, PhotonSources, Store};
 use super::tree::PhotonTree;
 use super::visible::{camera_path, CameraPath, ChainWeight, VisiblePoint};
 use super::Photon;
@@ -291,8 +291,7 @@ pub fn render(
                     } else {
                         // The photon map's density estimate, averaged over samples.
                         for c in 0..3 {
-                            st.tau[c] += (g.phi[c] / (std::f64::consts::PI * g.r2) + g.density[c])
-                                * inv_photons;
+                            st.tau[c] += g.density[c] * inv_photons;
                         }
                     }
                 }
@@ -309,12 +308,13 @@ pub fn render(
         }
         // Knaus and Zwicker's schedule, r_{i+1}^k = r_i^k (i + alpha) / (i + 1) for a
         // k-dimensional kernel.
-        let shrink = (iter as f64 + 1.0 + ALPHA) / (iter as f64 + 2.0);
-        vol_r *= match settings.volume {
-            _ if !settings.progressive => 1.0,
-            VolumeEstimator::Points => shrink.sqrt(),
-            VolumeEstimator::Beams => shrink,
-        };
+        if settings.progressive {
+            let shrink = (iter as f64 + 1.0 + ALPHA) / (iter as f64 + 2.0);
+            vol_r *= match settings.volume {
+                VolumeEstimator::Points => shrink.sqrt(),
+                VolumeEstimator::Beams => shrink,
+            };
+        }
         stats.spp_done = iter + 1;
         if opts
             .time_limit
@@ -357,14 +357,14 @@ pub fn render(
 
 /// One pixel's gathered photons (linear sRGB, not yet divided by photon counts).
 struct Gathered {
-    /// Surface flux and photons found (not divided by the kernel's area).
+    /// SPPM: the camera point's surface flux and photons found (not divided by the
+    /// kernel's area).
     phi: [f64; 3],
     m: u64,
-    /// The squared radius the surface photons were gathered in.
-    r2: f64,
     /// The volume estimate.
     vol: [f64; 3],
-    /// The final gather's surface estimate (divided by the kernels' areas).
+    /// The photon map: the surface estimate of the camera point and the final gather's
+    /// points (divided by the kernels' areas).
     density: [f64; 3],
 }
 
@@ -418,16 +418,21 @@ fn gather(
     let mut g = Gathered {
         phi: [0.0; 3],
         m: 0,
-        r2: radius * radius,
         vol: [0.0; 3],
         density: [0.0; 3],
     };
-    if let Some(vp) = &path.vp {
-        (g.phi, g.m, g.r2) =
-            surface_estimate(scene, vp, smap, radius as f32, settings.nearest, near);
+    let r = radius as f32;
+    // SPPM keeps the camera point's flux for its radius update; the photon map takes
+    // every point's density estimate at once.
+    let (camera, density) = match &path.vp {
+        Some(vp) if settings.progressive => (Some(vp), None),
+        vp => (None, vp.as_ref()),
+    };
+    if let Some(vp) = camera {
+        (g.phi, g.m, _) = surface_estimate(scene, vp, smap, r, settings.nearest, near);
     }
-    for vp in &path.gathered {
-        let (phi, _, r2) = surface_estimate(scene, vp, smap, radius as f32, settings.nearest, near);
+    for vp in density.into_iter().chain(&path.gathered) {
+        let (phi, _, r2) = surface_estimate(scene, vp, smap, r, settings.nearest, near);
         for c in 0..3 {
             g.density[c] += phi[c] / (std::f64::consts::PI * r2);
         }
@@ -582,26 +587,31 @@ fn photon_pass(
                 let Some(e) = sources.emit(scene, &mut rng) else {
                     continue;
                 };
+                let media = if !want_beams {
+                    MediaStore::Points
+                } else if i < beam_paths {
+                    MediaStore::Beams
+                } else {
+                    MediaStore::Nothing
+                };
                 trace(
                     scene,
                     &e,
                     &mut rng,
                     max_depth,
                     direct,
+                    media,
                     |store, ph| match store {
                         Store::Surface => surface.push(ph),
-                        Store::Volume if !want_beams => volume.push(ph),
-                        Store::Beam { len, sigma_s } if want_beams && i < beam_paths => {
-                            beams.push(Beam {
-                                photon: Photon {
-                                    power: ph.power * beam_scale,
-                                    ..ph
-                                },
-                                sigma_s,
-                                len,
-                            })
-                        }
-                        _ => {}
+                        Store::Volume => volume.push(ph),
+                        Store::Beam { len, sigma_s } => beams.push(Beam {
+                            photon: Photon {
+                                power: ph.power * beam_scale,
+                                ..ph
+                            },
+                            sigma_s,
+                            len,
+                        }),
                     },
                 );
             }

@@ -24,8 +24,9 @@
 use super::Photon;
 use crate::geometry::ray::offset_ray_origin;
 use crate::geometry::Ray;
+use crate::integrator::MAX_CROSSINGS;
 use crate::light::{EmissionWavelengths, Light, VolumeLight};
-use crate::material::{Bsdf, Material, MaterialEvalContext, TransportMode};
+use crate::material::{Bsdf, MaterialEvalContext, TransportMode};
 use crate::medium::{sample_t_maj, MediumId, MediumModel};
 use crate::sampling::rng::SplitMix64;
 use crate::sampling::warp::{sample_uniform_sphere, uniform_sphere_pdf};
@@ -33,10 +34,6 @@ use crate::scene::Scene;
 use crate::shape::ShapeRef;
 use crate::spectrum::{SampledSpectrum, SampledWavelengths};
 use glam::{Vec2, Vec3};
-
-/// Surfaces that only bound media a photon crosses at most this many times in a row
-/// (a guard against a ray caught between coincident interfaces).
-const MAX_CROSSINGS: u32 = 256;
 
 /// Volume-light points estimated to tabulate an emissive medium's spectral power.
 const VOLUME_SPECTRUM_POINTS: usize = 4096;
@@ -219,6 +216,16 @@ fn volume_wavelengths(scene: &Scene, vl: &VolumeLight) -> EmissionWavelengths {
     })
 }
 
+/// What a photon path leaves in media.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MediaStore {
+    /// Photons where it scatters (`Store::Volume`).
+    Points,
+    /// Beams over the stretches it crosses (`Store::Beam`).
+    Beams,
+    Nothing,
+}
+
 /// Where a photon was stored.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Store {
@@ -236,16 +243,17 @@ pub enum Store {
 
 /// Traces photon `e` through `scene` for at most `max_depth` scattering events, passing
 /// every photon worth storing to `sink`: at non-specular surfaces (where `surface_direct`
-/// or the photon has scattered before), at scattering events in media, and as a beam
-/// over every stretch of scattering medium it crosses. Photons that have scattered
-/// `max_depth` - 1 times are stored but not scattered again (no gather point could use
-/// them after that).
+/// or the photon has scattered before), and in media as `media` asks: at scattering
+/// events, or as a beam over every stretch of scattering medium it crosses. Photons that
+/// have scattered `max_depth` - 1 times are stored but not scattered again (no gather
+/// point could use them after that).
 pub fn trace(
     scene: &Scene,
     e: &Emitted,
     rng: &mut SplitMix64,
     max_depth: u32,
     surface_direct: bool,
+    media: MediaStore,
     mut sink: impl FnMut(Store, Photon),
 ) {
     let max_depth = max_depth.min(u16::MAX as u32);
@@ -277,7 +285,8 @@ pub fn trace(
             if !sigma_t0.is_uniform() {
                 power = hero_only(power, &mut wl);
             }
-            // The beam over this stretch: the photons as they enter it.
+            // The photons as they enter this stretch: the beam over it, and (but for
+            // where and their power) the volume photon where it ends.
             let beam = Photon {
                 p: ray.o,
                 d: ray.d,
@@ -329,10 +338,13 @@ pub fn trace(
                     t_max
                 };
             }
-            if !end.is_finite() {
-                end = exit_distance(scene, &ray);
-            }
-            if let Some(sigma_s) = m.scattering_per_density(&lanes(beam.lambda)) {
+            if media == MediaStore::Beams {
+                if !end.is_finite() {
+                    end = exit_distance(scene, &ray);
+                }
+                let sigma_s = m
+                    .scattering_per_density(&wl)
+                    .unwrap_or(SampledSpectrum::ZERO);
                 if end > 0.0 && end.is_finite() && sigma_s.max_component() > 0.0 {
                     sink(Store::Beam { len: end, sigma_s }, beam);
                 }
@@ -346,19 +358,9 @@ pub fn trace(
             match event {
                 Some(None) => return,
                 Some(Some((p, phase))) => {
-                    sink(
-                        Store::Volume,
-                        Photon {
-                            p,
-                            d: ray.d,
-                            lambda: wl.lambda(),
-                            power,
-                            depth: depth as u16,
-                            caustic,
-                            medium,
-                            sigma_t: sigma_t0,
-                        },
-                    );
+                    if media == MediaStore::Points {
+                        sink(Store::Volume, Photon { p, power, ..beam });
+                    }
                     depth += 1;
                     caustic = false;
                     if depth + 1 > max_depth {
@@ -395,21 +397,18 @@ pub fn trace(
         let ctx = MaterialEvalContext::new(si.hit.p, si.hit.n, si.hit.uv, si.wo);
         let material = scene.materials[si.material as usize].resolve(&ctx);
         let alive = !wl.secondary_terminated();
-        let bxdf = if matches!(material, Material::Interface) {
-            None
-        } else {
-            material.bxdf_for_path(&ctx, &mut wl)
-        };
+        let bxdf = material.bxdf_for_path(&ctx, &mut wl);
         if alive && wl.secondary_terminated() {
             // A dispersive interface: the hero alone goes on, for all four.
             power = SampledSpectrum::new([4.0 * power[0], 0.0, 0.0, 0.0]);
         }
         let Some(bxdf) = &bxdf else {
-            crossings += 1;
-            if crossings > MAX_CROSSINGS {
+            // A surface that only bounds media.
+            let Some(next) = crate::integrator::through_interface(si, &ray, medium, &mut crossings)
+            else {
                 return;
-            }
-            (ray, medium) = crate::integrator::through_interface(si, &ray, medium);
+            };
+            (ray, medium) = next;
             continue;
         };
         crossings = 0;

@@ -22,9 +22,9 @@
 use crate::film::FilterSampler;
 use crate::geometry::ray::offset_ray_origin;
 use crate::geometry::Ray;
-use crate::integrator::volpath::{medium_at, sample_ld, Scatter};
+use crate::integrator::volpath::{is_interface, medium_at, sample_ld, Scatter};
 use crate::integrator::{path, RayCounter};
-use crate::material::{Bsdf, Material, MaterialEvalContext, TransportMode};
+use crate::material::{Bsdf, MaterialEvalContext, TransportMode};
 use crate::medium::{Medium, MediumId, MediumModel};
 use crate::render::{camera_ray, film_position};
 use crate::sampling::rng::hash_float;
@@ -36,9 +36,6 @@ use glam::{Vec2, Vec3};
 
 /// Wavelengths a chromatic throughput is tabulated at (every 10 nm from 360 to 830).
 pub const WEIGHT_BINS: usize = 48;
-
-/// Interfaces a camera path crosses at most in a row.
-const MAX_CROSSINGS: u32 = 256;
 
 /// A camera path's throughput as a function of wavelength.
 #[derive(Clone, Debug, PartialEq)]
@@ -337,17 +334,13 @@ pub fn camera_path(
         }
         let ctx = MaterialEvalContext::new(si.hit.p, si.hit.n, si.hit.uv, si.wo);
         let material = scene.materials[si.material as usize].resolve(&ctx);
-        let mut bxdf = if matches!(material, Material::Interface) {
-            None
-        } else {
-            material.bxdf_for_path(&ctx, &mut lambda)
-        };
-        let Some(bxdf) = &mut bxdf else {
-            crossings += 1;
-            if crossings > MAX_CROSSINGS {
+        let Some(bxdf) = &material.bxdf_for_path(&ctx, &mut lambda) else {
+            // A surface that only bounds media.
+            let Some(next) = crate::integrator::through_interface(si, &ray, medium, &mut crossings)
+            else {
                 break;
-            }
-            (ray, medium) = crate::integrator::through_interface(si, &ray, medium);
+            };
+            (ray, medium) = next;
             continue;
         };
         crossings = 0;
@@ -657,17 +650,12 @@ fn gather_walk(
         // The gather point's wavelengths stay the camera path's: a dispersive interface
         // here would narrow them (and leave no photon to gather).
         let mut wl = *lambda;
-        let bxdf = if matches!(material, Material::Interface) {
-            None
-        } else {
-            material.bxdf_for_path(&ctx, &mut wl)
-        };
-        let Some(bxdf) = &bxdf else {
-            crossings += 1;
-            if crossings > MAX_CROSSINGS {
+        let Some(bxdf) = &material.bxdf_for_path(&ctx, &mut wl) else {
+            let Some(next) = crate::integrator::through_interface(si, &ray, medium, &mut crossings)
+            else {
                 return;
-            }
-            (ray, medium) = crate::integrator::through_interface(si, &ray, medium);
+            };
+            (ray, medium) = next;
             continue;
         };
         crossings = 0;
@@ -774,7 +762,8 @@ fn emission_along(
     };
     let mut tr = SampledSpectrum::ONE;
     let mut slot = None;
-    for _ in 0..MAX_CROSSINGS {
+    let mut crossings = 0u32;
+    loop {
         rays.camera_or_bounce += 1;
         let hit = scene.intersect(&ray, f32::INFINITY);
         let t = hit.as_ref().map_or(f32::INFINITY, |h| h.t);
@@ -797,12 +786,12 @@ fn emission_along(
             }
             return l * tr;
         };
-        let ctx = MaterialEvalContext::new(si.hit.p, si.hit.n, si.hit.uv, si.wo);
-        if matches!(
-            scene.materials[si.material as usize].resolve(&ctx),
-            Material::Interface
-        ) {
-            (ray, medium) = crate::integrator::through_interface(si, &ray, medium);
+        if is_interface(scene, si) {
+            let Some(next) = crate::integrator::through_interface(si, &ray, medium, &mut crossings)
+            else {
+                break;
+            };
+            (ray, medium) = next;
             continue;
         }
         let Some(li) = si.area_light else {
